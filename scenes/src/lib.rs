@@ -1,0 +1,34 @@
+//! Scene description shared by every stage of mia, and the geometry of the mirror setup.
+//!
+//! One scene file (TOML) is the single source of truth: the optimizer derives its design
+//! cameras from it, the path tracer renders it, the Mitsuba export writes it and the metrics
+//! know its framing. Conventions (DESIGN.md §3): metres, right-handed, y up, angles in degrees
+//! in files and radians nowhere in the public API (every angle field says its unit).
+//!
+//! - [`scene`]: the serde types and [`Scene::load`], with validation that names the field.
+//! - [`geometry`]: reflection of points and directions in the mirror plane.
+//! - [`camera`]: a pinhole/orthographic camera with ray generation and projection.
+//! - [`views`]: the direct, mirror and hero views for a viewer angle.
+//! - [`angles`]: the deterministic, stratified set of sampled viewer angles.
+//! - [`checks`]: mirror-size and self-occlusion checks, reported as warnings with numbers.
+//! - [`atomic`]: write output files under a temporary name, then rename.
+
+pub mod angles;
+pub mod atomic;
+pub mod camera;
+pub mod checks;
+pub mod error;
+pub mod geometry;
+pub mod scene;
+pub mod views;
+
+pub use angles::{sample_angles, ViewerAngle};
+pub use camera::{Camera, Projection, Ray};
+pub use checks::{check_scene, CheckReport, Warning};
+pub use error::SceneError;
+pub use geometry::{reflect_direction, reflect_point, MirrorPlane};
+pub use scene::{
+    Environment, Light, Mirror, MirrorFrame, ObjectVolume, RenderSettings, Room, Scene, Table,
+    Viewer,
+};
+pub use views::{View, ViewKind, ViewSet};
