@@ -11,6 +11,7 @@
 //! - [`views`]: the direct, mirror and hero views for a viewer angle.
 //! - [`angles`]: the deterministic, stratified set of sampled viewer angles.
 //! - [`checks`]: mirror-size and self-occlusion checks, reported as warnings with numbers.
+//! - [`mesh`]: the triangle mesh every stage exchanges, with PLY/OBJ writers.
 //! - [`atomic`]: write output files under a temporary name, then rename.
 
 pub mod angles;
@@ -19,6 +20,7 @@ pub mod camera;
 pub mod checks;
 pub mod error;
 pub mod geometry;
+pub mod mesh;
 pub mod scene;
 pub mod views;
 
@@ -27,6 +29,7 @@ pub use camera::{Camera, Projection, Ray};
 pub use checks::{check_scene, CheckReport, Warning};
 pub use error::SceneError;
 pub use geometry::{reflect_direction, reflect_point, MirrorPlane};
+pub use mesh::{PlyColors, TriangleMesh};
 pub use scene::{
     Environment, Light, Mirror, MirrorFrame, ObjectVolume, RenderSettings, Room, Scene, Table,
     Viewer,
