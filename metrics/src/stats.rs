@@ -1,0 +1,123 @@
+//! Statistics of the tables: mean ± 95% confidence interval and a paired t-test, both with
+//! Student's t distribution from statrs.
+//!
+//! - Interval: `mean ± t_{1−α/2, n−1} · s / √n`, `s` the sample standard deviation (n − 1
+//!   denominator). The half width is 0 when n < 2 (no spread can be estimated).
+//! - Paired test: `t = mean(d) / (s_d / √n)` on the differences `d = a − b` of the pairs,
+//!   `n − 1` degrees of freedom, two-sided `p = 2 · P(T > |t|)`.
+
+use crate::tables::MeanCi;
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// Confidence level of every interval the project prints.
+pub const CONFIDENCE: f64 = 0.95;
+
+/// Mean and sample standard deviation (`None` for the deviation when n < 2).
+pub fn mean_sd(values: &[f64]) -> Option<(f64, Option<f64>)> {
+    if values.is_empty() {
+        return None;
+    }
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let sd = (values.len() >= 2).then(|| {
+        let ss: f64 = values.iter().map(|v| (v - mean) * (v - mean)).sum();
+        (ss / (n - 1.0)).sqrt()
+    });
+    Some((mean, sd))
+}
+
+/// Mean ± half width of the `level` confidence interval; `None` for no values.
+pub fn mean_ci_level(values: &[f64], level: f64) -> Option<MeanCi> {
+    let (mean, sd) = mean_sd(values)?;
+    let n = values.len();
+    let ci95 = match sd {
+        Some(sd) if sd > 0.0 => {
+            let t = StudentsT::new(0.0, 1.0, (n - 1) as f64)
+                .expect("n − 1 ≥ 1 degrees of freedom")
+                .inverse_cdf(0.5 + level / 2.0);
+            t * sd / (n as f64).sqrt()
+        }
+        _ => 0.0,
+    };
+    Some(MeanCi { mean, ci95, n })
+}
+
+/// Mean ± 95% confidence interval.
+pub fn mean_ci(values: &[f64]) -> Option<MeanCi> {
+    mean_ci_level(values, CONFIDENCE)
+}
+
+/// Two-sided p-value of a paired t-test of `a` against `b` (same length, pair `i` is
+/// `(a[i], b[i])`). `None` with fewer than two pairs. When every difference is the same the
+/// statistic is undefined: p is 1 if they are all zero (no difference) and 0 otherwise (a
+/// constant shift on every pair).
+pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<f64> {
+    assert_eq!(a.len(), b.len(), "paired samples must have equal length");
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    if d.len() < 2 {
+        return None;
+    }
+    let (mean, sd) = mean_sd(&d)?;
+    let sd = sd?;
+    // Differences equal up to rounding count as constant.
+    let scale = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if sd <= 1e-12 * scale.max(f64::MIN_POSITIVE) {
+        return Some(if mean.abs() <= 1e-12 * scale {
+            1.0
+        } else {
+            0.0
+        });
+    }
+    let n = d.len() as f64;
+    let t = mean / (sd / n.sqrt());
+    let dist = StudentsT::new(0.0, 1.0, n - 1.0).expect("n − 1 ≥ 1 degrees of freedom");
+    Some((2.0 * dist.sf(t.abs())).min(1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // Student's sleep data (Cushny & Peebles, as in R's `sleep`): extra hours of sleep
+    // with drug 1 and drug 2 on the same ten patients. R: t.test(g1, g2, paired = TRUE)
+    // gives t = −4.0621, df = 9, p-value = 0.002833, mean difference −1.58,
+    // 95% CI [−2.4598858, −0.7001142].
+    const DRUG1: [f64; 10] = [0.7, -1.6, -0.2, -1.2, -0.1, 3.4, 3.7, 0.8, 0.0, 2.0];
+    const DRUG2: [f64; 10] = [1.9, 0.8, 1.1, 0.1, -0.1, 4.4, 5.5, 1.6, 4.6, 3.4];
+
+    #[test]
+    fn paired_test_matches_r_on_the_sleep_data() {
+        let p = paired_t_test(&DRUG1, &DRUG2).unwrap();
+        assert!((p - 0.002833).abs() < 5e-6, "{p}");
+        // Symmetric in the order of the samples.
+        assert!((paired_t_test(&DRUG2, &DRUG1).unwrap() - p).abs() < 1e-15);
+    }
+
+    #[test]
+    fn interval_of_the_sleep_differences_matches_r() {
+        let d: Vec<f64> = DRUG1.iter().zip(&DRUG2).map(|(a, b)| a - b).collect();
+        let m = mean_ci(&d).unwrap();
+        assert_eq!(m.n, 10);
+        assert!((m.mean + 1.58).abs() < 1e-12);
+        assert!((m.mean - m.ci95 + 2.4598858).abs() < 1e-6, "{m:?}");
+        assert!((m.mean + m.ci95 + 0.7001142).abs() < 1e-6, "{m:?}");
+    }
+
+    #[test]
+    fn hand_computed_interval() {
+        // 1..5: mean 3, s = √2.5, t(0.975, 4) = 2.776445: half width 2.776445·√2.5/√5.
+        let m = mean_ci(&[1.0, 2.0, 3.0, 4.0, 5.0]).unwrap();
+        assert!((m.mean - 3.0).abs() < 1e-12);
+        assert!((m.ci95 - 2.776_445 * (0.5f64).sqrt()).abs() < 1e-5, "{m:?}");
+    }
+
+    #[test]
+    fn degenerate_cases() {
+        assert!(mean_ci(&[]).is_none());
+        let one = mean_ci(&[0.4]).unwrap();
+        assert_eq!((one.mean, one.ci95, one.n), (0.4, 0.0, 1));
+        assert_eq!(paired_t_test(&[1.0], &[2.0]), None);
+        assert_eq!(paired_t_test(&[1.0, 2.0], &[1.0, 2.0]), Some(1.0));
+        assert_eq!(paired_t_test(&[1.0, 2.0], &[0.5, 1.5]), Some(0.0));
+    }
+}
