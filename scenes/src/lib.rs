@@ -12,6 +12,7 @@
 //! - [`angles`]: the deterministic, stratified set of sampled viewer angles.
 //! - [`checks`]: mirror-size and self-occlusion checks, reported as warnings with numbers.
 //! - [`mesh`]: the triangle mesh every stage exchanges, with PLY/OBJ writers.
+//! - [`mesh_io`]: reading PLY (ASCII/binary) and OBJ meshes, with errors naming the file.
 //! - [`atomic`]: write output files under a temporary name, then rename.
 
 pub mod angles;
@@ -21,6 +22,7 @@ pub mod checks;
 pub mod error;
 pub mod geometry;
 pub mod mesh;
+pub mod mesh_io;
 pub mod scene;
 pub mod views;
 
@@ -30,6 +32,7 @@ pub use checks::{check_scene, CheckReport, Warning};
 pub use error::SceneError;
 pub use geometry::{reflect_direction, reflect_point, MirrorPlane};
 pub use mesh::{PlyColors, TriangleMesh};
+pub use mesh_io::{read_mesh, MeshError};
 pub use scene::{
     Environment, Light, Mirror, MirrorFrame, ObjectVolume, RenderSettings, Room, Scene, Table,
     Viewer,

@@ -1,0 +1,345 @@
+//! The renderable scene (pbrt-v4 `Primitive` aggregate): the object mesh in its BVH, the
+//! mirror disk, the room, table and light rectangles, with their materials and the lights.
+
+use crate::bvh::MeshAccel;
+use crate::light::{LightSet, RectLight};
+use crate::material::{Bsdf, MirrorCoating};
+use crate::shape::{AaBox, DiskPart, MirrorDisk, Rect, WatertightRay};
+use glam::Vec3;
+use scenes::mesh::srgb_to_linear;
+use scenes::{Scene, TriangleMesh};
+
+/// What a ray hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Surface {
+    /// The object: triangle index in the input mesh and barycentric weights.
+    Object {
+        triangle: u32,
+        b: [f32; 3],
+    },
+    Mirror(DiskPart),
+    /// Face `0..6` (−x, +x, −y, +y, −z, +z) of the room, seen from inside.
+    Room(u8),
+    /// Face of the table's slab.
+    Table(u8),
+    /// Light `i`'s rectangle.
+    Light(u16),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hit {
+    pub t: f32,
+    pub p: Vec3,
+    /// Unit geometric normal as the shape defines it (not flipped towards the ray).
+    pub ng: Vec3,
+    pub surface: Surface,
+}
+
+/// Everything a path needs to know at a hit.
+#[derive(Debug, Clone, Copy)]
+pub struct Shading {
+    pub bsdf: Bsdf,
+    /// The light this surface is, if any.
+    pub light: Option<usize>,
+}
+
+/// Parameters of the world that are not in the scene file.
+#[derive(Debug, Clone, Copy)]
+pub struct WorldOptions {
+    pub mirror_coating: MirrorCoating,
+    /// sRGB colour of a mesh without vertex colours.
+    pub default_object_color: [f32; 3],
+    /// Spawned rays start this far (relative to 1 + the largest coordinate) off the surface.
+    pub ray_offset: f32,
+}
+
+pub struct World {
+    accel: MeshAccel,
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    face_normals: Vec<Vec3>,
+    /// Per-vertex colours, sRGB as stored and linear for shading.
+    srgb: Vec<[f32; 3]>,
+    linear: Vec<Vec3>,
+    /// Bounds of the mesh, to skip its BVH for rays that pass it by.
+    mesh_box: AaBox,
+    room: Option<(AaBox, [Vec3; 6])>,
+    table: Option<(AaBox, Vec3)>,
+    light_rects: Vec<Rect>,
+    disk: MirrorDisk,
+    mirror_reflectance: Vec3,
+    mirror_eta_k: Option<(Vec3, Vec3)>,
+    mirror_back: Vec3,
+    frame_color: Vec3,
+    pub lights: LightSet,
+    ray_offset: f32,
+}
+
+fn v3(c: [f32; 3]) -> Vec3 {
+    Vec3::from_array(c)
+}
+
+impl World {
+    /// Builds the world. The mesh must be valid ([`TriangleMesh::validate`]).
+    pub fn new(scene: &Scene, mesh: &TriangleMesh, options: &WorldOptions) -> World {
+        let accel = MeshAccel::new(mesh);
+        let face_normals = (0..mesh.triangle_count())
+            .map(|i| mesh.face_normal(i).normalize_or_zero())
+            .collect();
+        let srgb = match &mesh.colors {
+            Some(c) => c.iter().map(|c| c.map(|x| x.clamp(0.0, 1.0))).collect(),
+            None => vec![options.default_object_color; mesh.vertex_count()],
+        };
+        let linear = srgb
+            .iter()
+            .map(|c: &[f32; 3]| v3(c.map(srgb_to_linear)))
+            .collect();
+
+        let room = scene.room.as_ref().map(|r| {
+            let albedo = std::array::from_fn(|f| {
+                v3(match f {
+                    2 => r.floor_color,
+                    3 => r.ceiling_color,
+                    _ => r.wall_color,
+                })
+            });
+            (
+                AaBox {
+                    min: r.min,
+                    max: r.max,
+                },
+                albedo,
+            )
+        });
+        let table = scene.table.as_ref().map(|t| {
+            let half = Vec3::new(0.5 * t.size[0], 0.0, 0.5 * t.size[1]);
+            let min = t.top_center - half - Vec3::new(0.0, t.thickness, 0.0);
+            (
+                AaBox {
+                    min,
+                    max: t.top_center + half,
+                },
+                v3(t.color),
+            )
+        });
+        let mut lights = Vec::new();
+        let mut light_rects = Vec::new();
+        for l in &scene.lights {
+            let rect = Rect::from_corners(l.corners());
+            light_rects.push(rect);
+            lights.push(RectLight {
+                rect,
+                radiance: v3(l.radiance),
+            });
+        }
+        let mesh_box = mesh.bounds().map_or(
+            AaBox {
+                min: Vec3::ZERO,
+                max: Vec3::ZERO,
+            },
+            |(min, max)| AaBox { min, max },
+        );
+        let m = &scene.mirror;
+        let (frame_width, frame_color) = m
+            .frame
+            .as_ref()
+            .map_or((0.0, [0.0; 3]), |f| (f.width, f.color));
+        World {
+            accel,
+            positions: mesh.positions.clone(),
+            triangles: mesh.triangles.clone(),
+            face_normals,
+            srgb,
+            linear,
+            mesh_box,
+            room,
+            table,
+            light_rects,
+            disk: MirrorDisk {
+                center: m.center,
+                normal: m.normal.normalize(),
+                radius: m.radius,
+                outer_radius: m.radius + frame_width,
+            },
+            mirror_reflectance: v3(m.reflectance),
+            mirror_eta_k: options.mirror_coating.eta_k(),
+            mirror_back: v3(m.back_color),
+            frame_color: v3(frame_color),
+            lights: LightSet::new(lights, scene.environment.as_ref().map(|e| v3(e.radiance))),
+            ray_offset: options.ray_offset,
+        }
+    }
+
+    /// The closest hit along `origin + t·dir`, t in (0, tmax); `dir` must be unit length.
+    #[inline]
+    pub fn intersect(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
+        let inv_dir = Vec3::ONE / dir;
+        let mut best_t = tmax;
+        let mut surface = None;
+        if self.mesh_box.overlaps(origin, inv_dir, 0.0, best_t) {
+            let wray = WatertightRay::new(origin, dir);
+            if let Some(h) = self.accel.intersect(&wray, 0.0, best_t) {
+                best_t = h.t;
+                surface = Some(Surface::Object {
+                    triangle: h.triangle,
+                    b: h.b,
+                });
+            }
+        }
+        if let Some((t, part)) = self.disk.intersect(origin, dir, 0.0, best_t) {
+            best_t = t;
+            surface = Some(Surface::Mirror(part));
+        }
+        if let Some((b, _)) = &self.table {
+            if let Some((t, f)) = b.intersect(origin, inv_dir, 0.0, best_t) {
+                best_t = t;
+                surface = Some(Surface::Table(f));
+            }
+        }
+        if let Some((b, _)) = &self.room {
+            if let Some((t, f)) = b.intersect(origin, inv_dir, 0.0, best_t) {
+                best_t = t;
+                surface = Some(Surface::Room(f));
+            }
+        }
+        for (i, r) in self.light_rects.iter().enumerate() {
+            if let Some(t) = r.intersect(origin, dir, 0.0, best_t) {
+                best_t = t;
+                surface = Some(Surface::Light(i as u16));
+            }
+        }
+        let surface = surface?;
+        let t = best_t;
+        let q = origin + t * dir;
+        let (p, ng) = match surface {
+            Surface::Object { triangle, b } => {
+                let [i0, i1, i2] = self.triangles[triangle as usize];
+                // From the barycentrics, the point lies on the triangle to within the
+                // vertices' rounding, whatever the distance travelled.
+                let p = b[0] * self.positions[i0 as usize]
+                    + b[1] * self.positions[i1 as usize]
+                    + b[2] * self.positions[i2 as usize];
+                let n = self.face_normals[triangle as usize];
+                // A degenerate triangle has no normal: face the ray.
+                (p, if n == Vec3::ZERO { -dir } else { n })
+            }
+            Surface::Mirror(_) => {
+                let n = self.disk.normal;
+                (q - (q - self.disk.center).dot(n) * n, n)
+            }
+            Surface::Room(f) | Surface::Table(f) => {
+                let b = match surface {
+                    Surface::Room(_) => &self.room.as_ref().expect("room hit").0,
+                    _ => &self.table.as_ref().expect("table hit").0,
+                };
+                let mut p = q;
+                p[(f / 2) as usize] = b.face_coordinate(f);
+                (p, AaBox::face_normal(f))
+            }
+            Surface::Light(i) => {
+                let r = &self.light_rects[i as usize];
+                (q - (q - r.corner).dot(r.normal) * r.normal, r.normal)
+            }
+        };
+        Some(Hit { t, p, ng, surface })
+    }
+
+    /// Whether anything blocks `origin + t·dir` for t in (0, tmax).
+    #[inline]
+    pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
+        let inv_dir = Vec3::ONE / dir;
+        if self.disk.intersect(origin, dir, 0.0, tmax).is_some() {
+            return true;
+        }
+        if let Some((b, _)) = &self.table {
+            if b.intersect(origin, inv_dir, 0.0, tmax).is_some() {
+                return true;
+            }
+        }
+        if let Some((b, _)) = &self.room {
+            if b.intersect(origin, inv_dir, 0.0, tmax).is_some() {
+                return true;
+            }
+        }
+        if self
+            .light_rects
+            .iter()
+            .any(|r| r.intersect(origin, dir, 0.0, tmax).is_some())
+        {
+            return true;
+        }
+        self.mesh_box.overlaps(origin, inv_dir, 0.0, tmax)
+            && self
+                .accel
+                .occluded(&WatertightRay::new(origin, dir), 0.0, tmax)
+    }
+
+    /// The material at a hit.
+    #[inline]
+    pub fn shading(&self, hit: &Hit) -> Shading {
+        match hit.surface {
+            Surface::Object { triangle, b } => {
+                let [i0, i1, i2] = self.triangles[triangle as usize];
+                let c = b[0] * self.linear[i0 as usize]
+                    + b[1] * self.linear[i1 as usize]
+                    + b[2] * self.linear[i2 as usize];
+                Shading {
+                    bsdf: Bsdf::Diffuse(c),
+                    light: None,
+                }
+            }
+            Surface::Mirror(DiskPart::Front) => Shading {
+                bsdf: Bsdf::Conductor {
+                    reflectance: self.mirror_reflectance,
+                    eta_k: self.mirror_eta_k,
+                },
+                light: None,
+            },
+            Surface::Mirror(DiskPart::Back) => Shading {
+                bsdf: Bsdf::Diffuse(self.mirror_back),
+                light: None,
+            },
+            Surface::Mirror(DiskPart::Frame) => Shading {
+                bsdf: Bsdf::Diffuse(self.frame_color),
+                light: None,
+            },
+            Surface::Room(f) => Shading {
+                bsdf: Bsdf::Diffuse(self.room.as_ref().map_or(Vec3::ZERO, |r| r.1[f as usize])),
+                light: None,
+            },
+            Surface::Table(_) => Shading {
+                bsdf: Bsdf::Diffuse(self.table.as_ref().map_or(Vec3::ZERO, |t| t.1)),
+                light: None,
+            },
+            // Emitters reflect nothing: their surface is black.
+            Surface::Light(i) => Shading {
+                bsdf: Bsdf::Diffuse(Vec3::ZERO),
+                light: Some(i as usize),
+            },
+        }
+    }
+
+    /// The object's stored (sRGB) colour at a hit on it.
+    #[inline]
+    pub fn object_srgb(&self, triangle: u32, b: [f32; 3]) -> [f32; 3] {
+        let [i0, i1, i2] = self.triangles[triangle as usize];
+        let (c0, c1, c2) = (
+            self.srgb[i0 as usize],
+            self.srgb[i1 as usize],
+            self.srgb[i2 as usize],
+        );
+        std::array::from_fn(|k| b[0] * c0[k] + b[1] * c1[k] + b[2] * c2[k])
+    }
+
+    /// Origin for a ray leaving `p` towards `dir`: pushed off the surface on `dir`'s side, by
+    /// an amount that grows with the coordinates' magnitude (their floating-point error).
+    #[inline]
+    pub fn spawn_origin(&self, p: Vec3, ng: Vec3, dir: Vec3) -> Vec3 {
+        let eps = self.ray_offset * (1.0 + p.abs().max_element());
+        if dir.dot(ng) >= 0.0 {
+            p + eps * ng
+        } else {
+            p - eps * ng
+        }
+    }
+}
