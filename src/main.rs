@@ -6,6 +6,15 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod cmd_bench;
+mod cmd_dataset;
+mod cmd_demo;
+mod cmd_design;
+mod cmd_eval;
+mod cmd_mitsuba;
+mod cmd_render;
+mod cmd_report;
+mod cmd_verify;
 mod commands;
 
 #[derive(Parser, Debug)]
@@ -38,6 +47,37 @@ pub enum Command {
     /// Validate and inspect scene files.
     #[command(subcommand)]
     Scene(SceneCommand),
+    /// Design a mirror-illusion object from two pictures (AutoMIA or a baseline): a
+    /// watertight, vertex-coloured mesh (design.ply/.obj), the voxel grid (.npy), previews,
+    /// design.json and a checkpoint to --resume from.
+    Design(cmd_design::DesignArgs),
+    /// Write a Mirror-2D-like benchmark set of image pairs (Latin letters, digits, CJK
+    /// characters, emoji, shapes) with manifest.json and manifest.csv.
+    Dataset(cmd_dataset::DatasetArgs),
+    /// Render a mesh in a scene with the path tracer: per sampled viewer angle, the direct,
+    /// mirror and hero views as multi-layer EXR (rgb, albedo, tag.direct, tag.mirror, depth,
+    /// normal, variance) and sRGB PNG, plus render.json.
+    Render(cmd_render::RenderArgs),
+    /// Write a static, offline HTML report of a bench folder: comparison and ablation tables
+    /// (mean ± 95% CI beside the paper's values), SVG plots, a gallery with error maps,
+    /// printability and run metadata; with --history, trends and regression flags.
+    Report(cmd_report::ReportArgs),
+    /// Measure a design's path-traced renders: SS, CS, NL per view and angle, SL and
+    /// printability of the mesh, beside the design-time scores, time and memory; writes
+    /// metrics.json.
+    Eval(cmd_eval::EvalArgs),
+    /// Render any mesh (ours or another tool's) and say per view and angle whether the
+    /// illusion holds, and why not; exits 1 when a view is poor.
+    Verify(cmd_verify::VerifyArgs),
+    /// Run a benchmark suite (pairs × configs) into results.jsonl and the paper's tables;
+    /// `mia bench merge DIR` joins shards.
+    Bench(cmd_bench::BenchArgs),
+    /// Run the whole pipeline on a built-in pair: design, path-trace, evaluate, report.
+    Demo(cmd_demo::DemoArgs),
+    /// Cross-check the path tracer against Mitsuba 3: export scenes, compare renders with
+    /// statistics, time both renderers.
+    #[command(subcommand)]
+    Mitsuba(cmd_mitsuba::MitsubaCommand),
 }
 
 #[derive(Subcommand, Debug)]
@@ -72,6 +112,15 @@ fn run(cli: Cli) -> Result<()> {
     }
     match cli.command {
         Command::Scene(SceneCommand::Check(args)) => commands::scene_check(&cli.global, &args),
+        Command::Dataset(args) => cmd_dataset::run(&cli.global, &args),
+        Command::Design(args) => cmd_design::run(&cli.global, &args),
+        Command::Render(args) => cmd_render::run(&cli.global, &args),
+        Command::Report(args) => cmd_report::run(&cli.global, &args),
+        Command::Eval(args) => cmd_eval::run(&cli.global, &args),
+        Command::Verify(args) => cmd_verify::run(&cli.global, &args),
+        Command::Bench(args) => cmd_bench::run(&cli.global, &args),
+        Command::Demo(args) => cmd_demo::run(&cli.global, &args),
+        Command::Mitsuba(cmd) => cmd_mitsuba::run(&cli.global, &cmd),
     }
 }
 

@@ -29,6 +29,9 @@ pub struct LightSet {
     pub lights: Vec<RectLight>,
     /// Probability of choosing each light, and its running sum.
     pick: Vec<f32>,
+    /// Each light's area, computed once (it was a cross product and a square root per
+    /// sample).
+    area: Vec<f32>,
     cdf: Vec<f32>,
     pub environment: Option<Vec3>,
 }
@@ -53,9 +56,11 @@ impl LightSet {
                 acc
             })
             .collect();
+        let area = lights.iter().map(|l| l.rect.area()).collect();
         LightSet {
             lights,
             pick,
+            area,
             cdf,
             environment,
         }
@@ -86,7 +91,8 @@ impl LightSet {
             return None;
         }
         let dist = dist2.sqrt();
-        let dir = d / dist;
+        // One packed division (the same IEEE results as three scalar ones).
+        let dir = Vec3::from(glam::Vec3A::from(d) / dist);
         let cos_l = -dir.dot(l.rect.normal);
         if cos_l <= 0.0 {
             return None;
@@ -97,7 +103,7 @@ impl LightSet {
                 dir,
                 dist,
                 radiance: l.radiance,
-                pdf: self.pick[i] * dist2 / (l.rect.area() * cos_l),
+                pdf: self.pick[i] * dist2 / (self.area[i] * cos_l),
             },
         ))
     }
@@ -106,7 +112,6 @@ impl LightSet {
     /// light `i` at distance `dist` with cosine `cos_l` at the light.
     #[inline]
     pub fn pdf(&self, i: usize, dist: f32, cos_l: f32) -> f32 {
-        let l = &self.lights[i];
-        self.pick[i] * dist * dist / (l.rect.area() * cos_l.max(1e-12))
+        self.pick[i] * dist * dist / (self.area[i] * cos_l.max(1e-12))
     }
 }

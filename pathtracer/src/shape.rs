@@ -9,12 +9,20 @@ use glam::{DVec3, Vec3, Vec3A};
 pub struct WatertightRay {
     pub origin: Vec3A,
     pub dir: Vec3A,
+    /// `1 / dir` per component, shared with the box tests.
+    pub inv_dir: Vec3A,
     kx: usize,
     ky: usize,
     kz: usize,
     sx: f32,
     sy: f32,
     sz: f32,
+}
+
+/// `1 / v` per component in one packed division (the same IEEE results as three scalar ones).
+#[inline(always)]
+pub fn recip(v: Vec3) -> Vec3 {
+    Vec3::from(Vec3A::ONE / Vec3A::from(v))
 }
 
 /// A triangle hit: distance and barycentric weights of the three corners.
@@ -26,6 +34,12 @@ pub struct TriangleHit {
 
 impl WatertightRay {
     pub fn new(origin: Vec3, dir: Vec3) -> Self {
+        Self::with_inv_dir(origin, dir, recip(dir))
+    }
+
+    /// As [`WatertightRay::new`], with `inv_dir = 1 / dir` already computed by the caller.
+    #[inline]
+    pub fn with_inv_dir(origin: Vec3, dir: Vec3, inv_dir: Vec3) -> Self {
         let a = dir.abs();
         let kz = if a.x >= a.y && a.x >= a.z {
             0
@@ -40,15 +54,19 @@ impl WatertightRay {
         if dir[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
+        // dir[kx] / dir[kz] and dir[ky] / dir[kz] in one packed division (same IEEE results).
+        let shear = Vec3A::new(dir[kx], dir[ky], 1.0) / dir[kz];
         WatertightRay {
             origin: origin.into(),
             dir: dir.into(),
+            inv_dir: inv_dir.into(),
             kx,
             ky,
             kz,
-            sx: dir[kx] / dir[kz],
-            sy: dir[ky] / dir[kz],
-            sz: 1.0 / dir[kz],
+            sx: shear.x,
+            sy: shear.y,
+            // The same division `1.0 / dir[kz]`, already done.
+            sz: inv_dir[kz],
         }
     }
 
@@ -142,6 +160,31 @@ pub struct Rect {
     pub normal: Vec3,
     e1_scaled: Vec3,
     e2_scaled: Vec3,
+    /// Centre and squared half-diagonal, widened by [`BOUND_MARGIN`]: a line farther than
+    /// that from the centre cannot meet the rectangle.
+    bound_center: Vec3,
+    bound_radius2: f32,
+}
+
+/// Relative widening of the bounding spheres used to reject rays before the division of an
+/// exact plane test. Rounding in the exact tests is below 1e-6 relative, so a ray rejected
+/// with this 2% (in squared distance) margin is one the exact test would reject too: the
+/// results do not change, only the work.
+const BOUND_MARGIN: f32 = 1.02;
+
+/// Whether the line `origin + t·dir` stays farther than `sqrt(radius2)` from `center`
+/// (squared distance `|(c − o) × d|² / |d|²`, compared without dividing).
+#[inline(always)]
+fn line_misses_sphere(origin: Vec3, dir: Vec3, center: Vec3, radius2: f32) -> bool {
+    let (oc, d) = (Vec3A::from(center - origin), Vec3A::from(dir));
+    oc.cross(d).length_squared() > radius2 * d.length_squared()
+}
+
+/// Whether `num / denom` is certainly not positive (then no hit can have t > 0): zero
+/// numerator or opposite signs, decided without the division. `denom` is non-zero.
+#[inline(always)]
+fn quotient_not_positive(num: f32, denom: f32) -> bool {
+    num == 0.0 || (num > 0.0) != (denom > 0.0)
 }
 
 impl Rect {
@@ -153,6 +196,8 @@ impl Rect {
             normal: e1.cross(e2).normalize(),
             e1_scaled: e1 / e1.length_squared(),
             e2_scaled: e2 / e2.length_squared(),
+            bound_center: corner + 0.5 * (e1 + e2),
+            bound_radius2: 0.25 * (e1 + e2).length_squared() * BOUND_MARGIN,
         }
     }
 
@@ -175,7 +220,14 @@ impl Rect {
         if denom == 0.0 {
             return None;
         }
-        let t = (self.corner - origin).dot(self.normal) / denom;
+        let num = (self.corner - origin).dot(self.normal);
+        // Cheap exact rejections before the division (most rays pass lights by).
+        if (tmin >= 0.0 && quotient_not_positive(num, denom))
+            || line_misses_sphere(origin, dir, self.bound_center, self.bound_radius2)
+        {
+            return None;
+        }
+        let t = num / denom;
         if !(t > tmin && t < tmax) {
             return None;
         }
@@ -200,11 +252,14 @@ pub struct AaBox {
 }
 
 impl AaBox {
-    /// Entry and exit distances of the line `origin + t·dir` (`inv_dir` = 1/dir).
+    /// Entry and exit distances of the line `origin + t·dir` (`inv_dir` = 1/dir). In SIMD
+    /// lanes (`Vec3A`): the same IEEE operations and min/max rule as the scalar `Vec3` ones,
+    /// so the same values, in a third of the instructions.
     #[inline]
-    fn slabs(&self, origin: Vec3, inv_dir: Vec3) -> (Vec3, Vec3) {
-        let t0 = (self.min - origin) * inv_dir;
-        let t1 = (self.max - origin) * inv_dir;
+    fn slabs(&self, origin: Vec3, inv_dir: Vec3) -> (Vec3A, Vec3A) {
+        let (o, inv) = (Vec3A::from(origin), Vec3A::from(inv_dir));
+        let t0 = (Vec3A::from(self.min) - o) * inv;
+        let t1 = (Vec3A::from(self.max) - o) * inv;
         (t0.min(t1), t0.max(t1))
     }
 
@@ -231,7 +286,7 @@ impl AaBox {
         if t_near > t_far {
             return None;
         }
-        let argmax = |v: Vec3| {
+        let argmax = |v: Vec3A| {
             if v.x >= v.y && v.x >= v.z {
                 0
             } else if v.y >= v.z {
@@ -240,7 +295,7 @@ impl AaBox {
                 2
             }
         };
-        let argmin = |v: Vec3| {
+        let argmin = |v: Vec3A| {
             if v.x <= v.y && v.x <= v.z {
                 0
             } else if v.y <= v.z {
@@ -314,12 +369,20 @@ impl MirrorDisk {
         if denom == 0.0 {
             return None;
         }
-        let t = (self.center - origin).dot(self.normal) / denom;
+        let num = (self.center - origin).dot(self.normal);
+        // Cheap exact rejections before the division (most rays pass the small disk by).
+        let outer2 = self.outer_radius * self.outer_radius;
+        if (tmin >= 0.0 && quotient_not_positive(num, denom))
+            || line_misses_sphere(origin, dir, self.center, outer2 * BOUND_MARGIN)
+        {
+            return None;
+        }
+        let t = num / denom;
         if !(t > tmin && t < tmax) {
             return None;
         }
         let r2 = (origin + t * dir - self.center).length_squared();
-        if r2 > self.outer_radius * self.outer_radius {
+        if r2 > outer2 {
             return None;
         }
         let part = if r2 > self.radius * self.radius {

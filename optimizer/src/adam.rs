@@ -1,0 +1,131 @@
+//! Adam (Kingma & Ba) with bias correction, over flat f32 parameters.
+
+use crate::config::AdamConfig;
+use crate::live::LiveSet;
+use rayon::prelude::*;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Adam {
+    pub m: Vec<f32>,
+    pub v: Vec<f32>,
+    /// Steps taken so far (for the bias correction).
+    pub steps: u64,
+}
+
+impl Adam {
+    pub fn new(len: usize) -> Adam {
+        Adam {
+            m: vec![0.0; len],
+            v: vec![0.0; len],
+            steps: 0,
+        }
+    }
+
+    /// One step on `params` with `grad`; entries where `frozen` is true do not move;
+    /// parameters are clamped to `bounds` afterwards.
+    pub fn step(
+        &mut self,
+        cfg: &AdamConfig,
+        lr: f32,
+        params: &mut [f32],
+        grad: &[f32],
+        frozen: Option<&[bool]>,
+        bounds: (f32, f32),
+    ) {
+        self.steps += 1;
+        let t = self.steps as i32;
+        let c1 = 1.0 - cfg.beta1.powi(t);
+        let c2 = 1.0 - cfg.beta2.powi(t);
+        let (b1, b2, eps) = (cfg.beta1, cfg.beta2, cfg.eps);
+        params
+            .par_iter_mut()
+            .zip(self.m.par_iter_mut().zip(self.v.par_iter_mut()))
+            .enumerate()
+            .for_each(|(i, (p, (m, v)))| {
+                if let Some(f) = frozen {
+                    if f[i] {
+                        return;
+                    }
+                }
+                let g = grad[i];
+                *m = b1 * *m + (1.0 - b1) * g;
+                *v = b2 * *v + (1.0 - b2) * g * g;
+                let mh = *m / c1;
+                let vh = *v / c2;
+                *p = (*p - lr * mh / (vh.sqrt() + eps)).clamp(bounds.0, bounds.1);
+            });
+    }
+}
+
+impl Adam {
+    /// One step over the live voxels only: `params` holds `width` values per voxel of an
+    /// N³ grid (1 for logits, 3 for colours); `frozen` is per voxel.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_live(
+        &mut self,
+        cfg: &AdamConfig,
+        lr: f32,
+        params: &mut [f32],
+        grad: &[f32],
+        width: usize,
+        live: &LiveSet,
+        frozen: Option<&[bool]>,
+        bounds: (f32, f32),
+    ) {
+        self.steps += 1;
+        let t = self.steps as i32;
+        let c1 = 1.0 - cfg.beta1.powi(t);
+        let c2 = 1.0 - cfg.beta2.powi(t);
+        let (b1, b2, eps) = (cfg.beta1, cfg.beta2, cfg.eps);
+        let n = live.n;
+        let row_len = n * width;
+        params
+            .par_chunks_mut(row_len)
+            .zip(
+                self.m
+                    .par_chunks_mut(row_len)
+                    .zip(self.v.par_chunks_mut(row_len)),
+            )
+            .zip(grad.par_chunks(row_len))
+            .enumerate()
+            .for_each(|(row, ((p, (m, v)), g))| {
+                let (y, z) = (row % n, row / n);
+                for &(x0, x1) in live.runs(y, z) {
+                    for x in x0 as usize..x1 as usize {
+                        if frozen.is_some_and(|f| f[row * n + x]) {
+                            continue;
+                        }
+                        for k in x * width..(x + 1) * width {
+                            m[k] = b1 * m[k] + (1.0 - b1) * g[k];
+                            v[k] = b2 * v[k] + (1.0 - b2) * g[k] * g[k];
+                            let step = lr * (m[k] / c1) / ((v[k] / c2).sqrt() + eps);
+                            p[k] = (p[k] - step).clamp(bounds.0, bounds.1);
+                        }
+                    }
+                }
+            });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn minimises_a_quadratic_and_respects_frozen_and_bounds() {
+        let cfg = AdamConfig::default();
+        let mut a = Adam::new(3);
+        let mut p = vec![2.0f32, -1.0, 5.0];
+        let frozen = [false, false, true];
+        for _ in 0..500 {
+            let g: Vec<f32> = p.iter().map(|x| 2.0 * (x - 0.5)).collect();
+            a.step(&cfg, 0.05, &mut p, &g, Some(&frozen), (-10.0, 10.0));
+        }
+        assert!((p[0] - 0.5).abs() < 0.05 && (p[1] - 0.5).abs() < 0.05);
+        assert_eq!(p[2], 5.0);
+        let mut q = vec![0.9f32];
+        let mut b = Adam::new(1);
+        b.step(&cfg, 0.5, &mut q, &[-1.0], None, (0.0, 1.0));
+        assert_eq!(q[0], 1.0);
+    }
+}

@@ -1,0 +1,110 @@
+//! The shadow-art baseline (`sa`): the visual hull of the two silhouettes — the extrusion of
+//! A along the direct view intersected with the extrusion of B along the mirror view — at the
+//! nominal viewer angle, reduced to its largest component; and colours by projection, used
+//! by `sa` and `sar` (which optimise no colour).
+
+use crate::components::largest_component;
+use crate::grid::GridGeometry;
+use crate::ray_sampler::DesignView;
+use crate::targets::Target;
+use glam::Vec3;
+use rayon::prelude::*;
+
+fn pixel_of(view: &DesignView, p: Vec3) -> Option<usize> {
+    let (px, py) = view.project(p)?;
+    let (w, h) = (view.camera.width as f32, view.camera.height as f32);
+    if px < 0.0 || py < 0.0 || px >= w || py >= h {
+        return None;
+    }
+    Some(py as usize * view.camera.width as usize + px as usize)
+}
+
+/// Voxels (inside `region`) whose centre projects into both targets' masks; the largest
+/// 26-connected component of them.
+pub fn visual_hull(
+    geom: &GridGeometry,
+    region: &[bool],
+    views: &[DesignView; 2],
+    targets: [&Target; 2],
+) -> Vec<bool> {
+    let hull: Vec<bool> = (0..geom.len())
+        .into_par_iter()
+        .map(|i| {
+            if !region[i] {
+                return false;
+            }
+            let [x, y, z] = geom.coords(i);
+            let p = geom.grid_to_world(Vec3::new(x as f32, y as f32, z as f32));
+            (0..2).all(|v| pixel_of(&views[v], p).is_some_and(|k| targets[v].mask[k] > 0.5))
+        })
+        .collect();
+    largest_component(geom, &hull)
+}
+
+/// Occupied voxels passed between `p` and the view's camera, marching half a voxel a step.
+fn depth_towards_camera(
+    geom: &GridGeometry,
+    solid: &[bool],
+    view: &DesignView,
+    p: Vec3,
+) -> Option<u32> {
+    let (px, py) = view.project(p)?;
+    let dir = view.ray(px, py).dir;
+    let step = 0.5 * geom.voxel;
+    let mut q = p - dir * step * 2.0;
+    let mut count = 0u32;
+    let n = geom.n as f32;
+    loop {
+        let u = geom.world_to_grid(q);
+        if u.min_element() < -0.5 || u.max_element() > n - 0.5 {
+            return Some(count);
+        }
+        let c = u.round().clamp(Vec3::ZERO, Vec3::splat(n - 1.0));
+        if solid[geom.index(c.x as usize, c.y as usize, c.z as usize)] {
+            count += 1;
+        }
+        q -= dir * step;
+    }
+}
+
+/// Colour of every solid voxel from the view that sees it less occluded (the target's colour
+/// at its projection); ties average both. Empty voxels keep `fallback`.
+pub fn projection_colours(
+    geom: &GridGeometry,
+    solid: &[bool],
+    views: &[DesignView; 2],
+    targets: [&Target; 2],
+    fallback: [f32; 3],
+) -> Vec<[f32; 3]> {
+    (0..geom.len())
+        .into_par_iter()
+        .map(|i| {
+            if !solid[i] {
+                return fallback;
+            }
+            let [x, y, z] = geom.coords(i);
+            let p = geom.grid_to_world(Vec3::new(x as f32, y as f32, z as f32));
+            let mut best = [(0u32, fallback); 2];
+            let mut found = 0;
+            for v in 0..2 {
+                if let (Some(k), Some(d)) = (
+                    pixel_of(&views[v], p),
+                    depth_towards_camera(geom, solid, &views[v], p),
+                ) {
+                    if targets[v].mask[k] > 0.5 {
+                        best[found] = (d, targets[v].color[k]);
+                        found += 1;
+                    }
+                }
+            }
+            let [(da, ca), (db, cb)] = best;
+            match found {
+                0 => fallback,
+                1 => ca,
+                _ if da < db => ca,
+                _ if db < da => cb,
+                _ => [0, 1, 2].map(|k| 0.5 * (ca[k] + cb[k])),
+            }
+        })
+        .collect()
+}

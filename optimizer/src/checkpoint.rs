@@ -1,0 +1,152 @@
+//! The checkpoint `mia design --resume DIR` continues from: a JSON header (iteration, inputs'
+//! hashes, effective configuration, logs) followed by the raw little-endian f32 arrays of the
+//! logits, colour fields and Adam moments. Written atomically, so an interruption leaves the
+//! previous checkpoint intact.
+
+use crate::adam::Adam;
+use crate::config::DesignConfig;
+use crate::error::DesignError;
+use crate::field::DesignField;
+use crate::optimize::{LogEntry, OptimState};
+use crate::pac::PacReport;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+const MAGIC: &[u8; 8] = b"MIACKPT1";
+pub const FILE_NAME: &str = "checkpoint";
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CheckpointHeader {
+    pub next_iter: usize,
+    pub config: DesignConfig,
+    pub scene: Option<PathBuf>,
+    /// The scene itself, so a resume from another working directory designs for the same.
+    #[serde(default)]
+    pub scene_toml: Option<String>,
+    pub front: PathBuf,
+    pub mirror: PathBuf,
+    pub front_sha256: String,
+    pub mirror_sha256: String,
+    pub fields: usize,
+    pub adam_logit_steps: u64,
+    pub adam_colour_steps: Vec<u64>,
+    pub log: Vec<LogEntry>,
+    pub pac: Vec<PacReport>,
+    /// Optimisation seconds spent before this checkpoint.
+    pub optimize_seconds: f64,
+}
+
+fn push(out: &mut Vec<u8>, data: &[f32]) {
+    for v in data {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
+pub fn save(path: &Path, header: &CheckpointHeader, state: &OptimState) -> Result<(), DesignError> {
+    let json = serde_json::to_vec(header).map_err(|e| DesignError::Config(e.to_string()))?;
+    let mut body = Vec::new();
+    push(&mut body, &state.field.logits);
+    for c in &state.field.colours {
+        push(&mut body, c.as_flattened());
+    }
+    push(&mut body, &state.adam_logits.m);
+    push(&mut body, &state.adam_logits.v);
+    for a in &state.adam_colours {
+        push(&mut body, &a.m);
+        push(&mut body, &a.v);
+    }
+    scenes::atomic::write_with(path, |w: &mut dyn Write| {
+        w.write_all(MAGIC)?;
+        w.write_all(&(json.len() as u64).to_le_bytes())?;
+        w.write_all(&json)?;
+        w.write_all(&body)
+    })
+    .map_err(|e| DesignError::io(path, e))
+}
+
+fn bad(path: &Path, message: impl Into<String>) -> DesignError {
+    DesignError::Resume {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+/// Reads the header only (for filling in command-line defaults).
+pub fn read_header(path: &Path) -> Result<(CheckpointHeader, Vec<u8>, usize), DesignError> {
+    let bytes =
+        std::fs::read(path).map_err(|e| bad(path, format!("cannot read the checkpoint: {e}")))?;
+    if bytes.len() < 16 || &bytes[..8] != MAGIC {
+        return Err(bad(path, "not a mia design checkpoint"));
+    }
+    let hlen = u64::from_le_bytes(bytes[8..16].try_into().unwrap()) as usize;
+    if bytes.len() < 16 + hlen {
+        return Err(bad(path, "the checkpoint is truncated"));
+    }
+    let header: CheckpointHeader = serde_json::from_slice(&bytes[16..16 + hlen])
+        .map_err(|e| bad(path, format!("unreadable checkpoint header: {e}")))?;
+    Ok((header, bytes, 16 + hlen))
+}
+
+/// Restores the optimiser state into `field`'s shape (the design region is rebuilt from the
+/// configuration, not stored).
+pub fn load(
+    path: &Path,
+    mut field: DesignField,
+) -> Result<(CheckpointHeader, OptimState), DesignError> {
+    let (header, bytes, start) = read_header(path)?;
+    let len = field.geom.len();
+    if header.fields != field.colours.len() {
+        return Err(bad(
+            path,
+            "the checkpoint has a different number of colour fields",
+        ));
+    }
+    let fields = header.fields;
+    let expected = 4 * (len + fields * 3 * len + 2 * len + fields * 2 * 3 * len);
+    if bytes.len() - start != expected {
+        return Err(bad(
+            path,
+            format!(
+                "the checkpoint holds {} bytes of arrays, {expected} expected for a {}³ grid",
+                bytes.len() - start,
+                field.geom.n
+            ),
+        ));
+    }
+    let mut pos = start;
+    let mut take = |count: usize| -> Vec<f32> {
+        let v = bytes[pos..pos + 4 * count]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        pos += 4 * count;
+        v
+    };
+    field.logits = take(len);
+    for c in field.colours.iter_mut() {
+        let flat = take(3 * len);
+        *c = flat.chunks_exact(3).map(|x| [x[0], x[1], x[2]]).collect();
+    }
+    let adam_logits = Adam {
+        m: take(len),
+        v: take(len),
+        steps: header.adam_logit_steps,
+    };
+    let adam_colours = (0..fields)
+        .map(|f| Adam {
+            m: take(3 * len),
+            v: take(3 * len),
+            steps: header.adam_colour_steps.get(f).copied().unwrap_or(0),
+        })
+        .collect();
+    let state = OptimState {
+        field,
+        adam_logits,
+        adam_colours,
+        next_iter: header.next_iter,
+        log: header.log.clone(),
+        pac: header.pac.clone(),
+    };
+    Ok((header, state))
+}

@@ -1,0 +1,116 @@
+//! 26-connected components of a voxel set.
+
+use crate::grid::GridGeometry;
+
+/// Labels (0: not in the set, 1..=k: component) and the size of each component (index 0 is
+/// unused), 26-connected. Components are numbered in scan order of their first voxel.
+pub fn label_components(geom: &GridGeometry, member: &[bool]) -> (Vec<u32>, Vec<usize>) {
+    label_components_with(geom, member, true)
+}
+
+/// As [`label_components`]; `diagonal` false gives 6-connectivity (face neighbours only),
+/// which is how the extracted surface connects voxels.
+pub fn label_components_with(
+    geom: &GridGeometry,
+    member: &[bool],
+    diagonal: bool,
+) -> (Vec<u32>, Vec<usize>) {
+    let n = geom.n as i64;
+    let mut labels = vec![0u32; geom.len()];
+    let mut sizes = vec![0usize];
+    let mut stack = Vec::new();
+    for start in 0..geom.len() {
+        if !member[start] || labels[start] != 0 {
+            continue;
+        }
+        let label = sizes.len() as u32;
+        sizes.push(0);
+        labels[start] = label;
+        stack.push(start);
+        while let Some(i) = stack.pop() {
+            sizes[label as usize] += 1;
+            let c = geom.coords(i);
+            for dz in -1i64..=1 {
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        if !diagonal && dx.abs() + dy.abs() + dz.abs() != 1 {
+                            continue;
+                        }
+                        let (x, y, z) = (c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz);
+                        if x < 0 || y < 0 || z < 0 || x >= n || y >= n || z >= n {
+                            continue;
+                        }
+                        let j = geom.index(x as usize, y as usize, z as usize);
+                        if member[j] && labels[j] == 0 {
+                            labels[j] = label;
+                            stack.push(j);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    (labels, sizes)
+}
+
+/// Number of members among the 26 neighbours of voxel `i`.
+pub fn member_neighbours(geom: &GridGeometry, member: &[bool], i: usize) -> usize {
+    let n = geom.n as i64;
+    let c = geom.coords(i);
+    let mut count = 0;
+    for dz in -1i64..=1 {
+        for dy in -1i64..=1 {
+            for dx in -1i64..=1 {
+                if dx == 0 && dy == 0 && dz == 0 {
+                    continue;
+                }
+                let (x, y, z) = (c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz);
+                if x < 0 || y < 0 || z < 0 || x >= n || y >= n || z >= n {
+                    continue;
+                }
+                if member[geom.index(x as usize, y as usize, z as usize)] {
+                    count += 1;
+                }
+            }
+        }
+    }
+    count
+}
+
+/// The largest component of `member` alone (empty set: empty result).
+pub fn largest_component(geom: &GridGeometry, member: &[bool]) -> Vec<bool> {
+    let (labels, sizes) = label_components(geom, member);
+    let best = (1..sizes.len()).max_by_key(|&k| (sizes[k], std::cmp::Reverse(k)));
+    match best {
+        None => vec![false; member.len()],
+        Some(b) => labels.iter().map(|&l| l == b as u32).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn diagonal_voxels_connect_and_separate_blobs_do_not() {
+        let geom = GridGeometry {
+            n: 8,
+            min: Vec3::ZERO,
+            voxel: 1.0,
+        };
+        let mut m = vec![false; geom.len()];
+        m[geom.index(1, 1, 1)] = true;
+        m[geom.index(2, 2, 2)] = true; // corner-adjacent: same component
+        m[geom.index(6, 6, 6)] = true;
+        m[geom.index(6, 6, 5)] = true;
+        m[geom.index(6, 5, 5)] = true;
+        let (labels, sizes) = label_components(&geom, &m);
+        assert_eq!(sizes.len(), 3);
+        assert_eq!(labels[geom.index(1, 1, 1)], labels[geom.index(2, 2, 2)]);
+        assert_ne!(labels[geom.index(1, 1, 1)], labels[geom.index(6, 6, 6)]);
+        let big = largest_component(&geom, &m);
+        assert_eq!(big.iter().filter(|&&b| b).count(), 3);
+        assert_eq!(member_neighbours(&geom, &m, geom.index(6, 6, 5)), 2);
+    }
+}

@@ -1,0 +1,143 @@
+//! PWA: the distance-weighted shape loss's pixel weights, and the per-view target arrays the
+//! losses read.
+//!
+//! Far weight `f = 1 + (w_max − 1)(d / d_max)^q`, `d` the distance in pixels to the target
+//! mask (0 on it), `d_max` the largest `d` in the image: a stray pixel far from the picture
+//! costs up to `w_max` times one next to it, so distant floaters are removed first. BCE
+//! weight = edge emphasis `1 + edge_gain·exp(−d_edge / edge_scale)` × far weight, with
+//! `d_edge` the distance to the mask's boundary (on either side).
+
+use crate::config::{PwaConfig, ShapeLossConfig};
+use crate::distance::distance_to;
+use crate::targets::Target;
+
+/// Everything the pixel losses need about one view's target.
+#[derive(Debug, Clone)]
+pub struct ViewTargets {
+    pub width: u32,
+    pub height: u32,
+    pub mask: Vec<f32>,
+    pub colour: Vec<[f32; 3]>,
+    /// Distance in pixels to the target mask (0 inside).
+    pub distance: Vec<f32>,
+    pub far_weight: Vec<f32>,
+    pub bce_weight: Vec<f32>,
+    /// The largest far weight (`w_max`, or 1 without PWA).
+    pub far_max: f32,
+    /// Mean foreground colour of the other view's target (for the cross term).
+    pub other_mean: [f32; 3],
+}
+
+/// Far weights of PWA (all 1 when disabled).
+pub fn far_weights(distance: &[f32], cfg: &PwaConfig) -> Vec<f32> {
+    let d_max = distance.iter().cloned().fold(0.0f32, f32::max);
+    distance
+        .iter()
+        .map(|&d| {
+            if !cfg.enabled || d_max <= 0.0 {
+                1.0
+            } else {
+                1.0 + (cfg.w_max - 1.0) * (d / d_max).powf(cfg.q)
+            }
+        })
+        .collect()
+}
+
+impl ViewTargets {
+    pub fn new(
+        t: &Target,
+        other: &Target,
+        pwa: &PwaConfig,
+        shape: &ShapeLossConfig,
+    ) -> ViewTargets {
+        let (w, h) = (t.width as usize, t.height as usize);
+        let inside: Vec<bool> = t.mask.iter().map(|&m| m > 0.5).collect();
+        let outside: Vec<bool> = inside.iter().map(|&b| !b).collect();
+        let distance = distance_to(&inside, w, h);
+        let to_background = distance_to(&outside, w, h);
+        let far_weight = far_weights(&distance, pwa);
+        let bce_weight = (0..w * h)
+            .map(|i| {
+                let d_edge = if inside[i] {
+                    to_background[i] - 0.5
+                } else {
+                    distance[i] - 0.5
+                }
+                .max(0.0);
+                (1.0 + shape.edge_gain * (-d_edge / shape.edge_scale.max(1e-6)).exp())
+                    * far_weight[i]
+            })
+            .collect();
+        ViewTargets {
+            width: t.width,
+            height: t.height,
+            mask: t.mask.clone(),
+            colour: t.color.clone(),
+            distance,
+            far_weight,
+            bce_weight,
+            far_max: if pwa.enabled { pwa.w_max.max(1.0) } else { 1.0 },
+            other_mean: other.mean_foreground_colour(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    fn disk_target(n: u32) -> Target {
+        let mut mask = vec![0.0; (n * n) as usize];
+        for y in 0..n {
+            for x in 0..n {
+                let dx = x as f32 + 0.5 - n as f32 * 0.5;
+                let dy = y as f32 + 0.5 - n as f32 * 0.5;
+                if dx * dx + dy * dy < (n as f32 * 0.2).powi(2) {
+                    mask[(y * n + x) as usize] = 1.0;
+                }
+            }
+        }
+        Target {
+            width: n,
+            height: n,
+            color: vec![[1.0, 0.0, 0.0]; mask.len()],
+            foreground_fraction: 0.1,
+            mask,
+            source_size: (n, n),
+            foreground_from: "alpha",
+            background: [1.0; 3],
+            path: PathBuf::from("disk"),
+        }
+    }
+
+    #[test]
+    fn pwa_weights_grow_with_distance_to_the_mask() {
+        let t = disk_target(48);
+        let on = ViewTargets::new(&t, &t, &PwaConfig::default(), &ShapeLossConfig::default());
+        let off_cfg = PwaConfig {
+            enabled: false,
+            ..Default::default()
+        };
+        let off = ViewTargets::new(&t, &t, &off_cfg, &ShapeLossConfig::default());
+        // Along a row from the disk's edge outwards, the far weight strictly increases and
+        // reaches w_max at the farthest pixel; inside it is 1.
+        let row = 24usize;
+        let mut prev = 0.0;
+        for x in 34..48 {
+            let i = row * 48 + x;
+            assert!(on.distance[i] > 0.0);
+            assert!(on.far_weight[i] > prev, "x={x}");
+            prev = on.far_weight[i];
+        }
+        assert_eq!(on.far_weight[row * 48 + 24], 1.0);
+        let max = on.far_weight.iter().cloned().fold(0.0, f32::max);
+        assert!((max - 3.0).abs() < 1e-5);
+        assert!(off.far_weight.iter().all(|&w| w == 1.0));
+        // The BCE weight far away is the far weight alone (edge emphasis has decayed) …
+        assert!((on.bce_weight[0] - on.far_weight[0]).abs() < 1e-3);
+        // … and without PWA a far stray pixel costs no more than a near one.
+        assert!(off.bce_weight[0] <= off.bce_weight[row * 48 + 36]);
+        assert!(on.bce_weight[0] > 2.0 * off.bce_weight[0]);
+    }
+}

@@ -1,0 +1,320 @@
+//! Runs Mitsuba 3 (through `scripts/mitsuba_render.py`, in the venv that `scripts/setup`
+//! makes) on an exported scene and compares its render with ours, view by view; and times the
+//! two renderers side by side.
+
+use crate::compare::{auto_exposure, compare_images, side_by_side, CompareConfig, CompareResult, NoisyImage};
+use crate::mitsuba::{export_scene, MitsubaExportOptions};
+use crate::{build_world, render_world, RenderSettings};
+use scenes::{Camera, Scene, TriangleMesh, ViewKind, ViewerAngle};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// Where Debian's libllvm19 puts the library that Dr.Jit's LLVM backend loads.
+const DEBIAN_LIBLLVM: &str = "/usr/lib/x86_64-linux-gnu/libLLVM-19.so";
+
+/// How to run Mitsuba.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MitsubaRunner {
+    /// Python with `mitsuba` and `numpy` (default: `MIA_PYTHON`, else `.venv/bin/python`
+    /// found from the working directory upwards).
+    pub python: PathBuf,
+    /// The render script (default: `MIA_MITSUBA_SCRIPT`, else `scripts/mitsuba_render.py`
+    /// found the same way).
+    pub script: PathBuf,
+    /// Mitsuba variant; an `*_rgb` one.
+    pub variant: String,
+}
+
+fn find_upwards(rel: &str) -> Option<PathBuf> {
+    let mut dir = std::env::current_dir().ok()?;
+    loop {
+        let p = dir.join(rel);
+        if p.exists() {
+            return Some(p);
+        }
+        if !dir.pop() {
+            return None;
+        }
+    }
+}
+
+impl MitsubaRunner {
+    /// Finds python and the script; the error says how to install them.
+    pub fn locate(variant: &str) -> Result<MitsubaRunner, String> {
+        let python = std::env::var_os("MIA_PYTHON")
+            .map(PathBuf::from)
+            .or_else(|| find_upwards(".venv/bin/python"))
+            .ok_or("no Python with Mitsuba: run scripts/setup (it creates .venv), or set MIA_PYTHON")?;
+        let script = std::env::var_os("MIA_MITSUBA_SCRIPT")
+            .map(PathBuf::from)
+            .or_else(|| find_upwards("scripts/mitsuba_render.py"))
+            .ok_or("scripts/mitsuba_render.py not found: run from the repository, or set MIA_MITSUBA_SCRIPT")?;
+        if !variant.ends_with("_rgb") {
+            return Err(format!("variant `{variant}`: use an *_rgb variant (spectral ones change colours)"));
+        }
+        Ok(MitsubaRunner {
+            python,
+            script,
+            variant: variant.to_string(),
+        })
+    }
+
+    /// Renders `scene_xml` with `seeds` independent seeds of `spp` samples each into `out`.
+    pub fn render(&self, scene_xml: &Path, spp: u32, seeds: u32, out: &Path, timing_only: bool) -> Result<MitsubaInfo, String> {
+        let mut cmd = Command::new(&self.python);
+        cmd.arg(&self.script)
+            .arg(scene_xml)
+            .arg("--out")
+            .arg(out)
+            .arg("--variant")
+            .arg(&self.variant)
+            .arg("--spp")
+            .arg(spp.to_string())
+            .arg("--seeds")
+            .arg(seeds.to_string());
+        if timing_only {
+            cmd.arg("--timing-only");
+        }
+        if std::env::var_os("DRJIT_LIBLLVM_PATH").is_none() && Path::new(DEBIAN_LIBLLVM).exists() {
+            cmd.env("DRJIT_LIBLLVM_PATH", DEBIAN_LIBLLVM);
+        }
+        let output = cmd
+            .output()
+            .map_err(|e| format!("{}: cannot run: {e}", self.python.display()))?;
+        if !output.status.success() {
+            return Err(format!(
+                "Mitsuba ({}) failed on {}: {}",
+                self.variant,
+                scene_xml.display(),
+                String::from_utf8_lossy(&output.stderr).trim()
+            ));
+        }
+        let info_path = out.join("mitsuba.json");
+        let text = std::fs::read_to_string(&info_path).map_err(|e| format!("{}: {e}", info_path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", info_path.display()))
+    }
+}
+
+/// What the script reports (mitsuba.json).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MitsubaInfo {
+    pub variant: String,
+    pub mitsuba_version: String,
+    pub width: usize,
+    pub height: usize,
+    pub spp_per_seed: u32,
+    pub seeds: Vec<u64>,
+    pub time_s: Vec<f64>,
+    pub samples_per_second: Vec<f64>,
+}
+
+/// Reads an RGB EXR written by the script.
+pub fn read_rgb_exr(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>), String> {
+    use exr::prelude::*;
+    let image = read_first_rgba_layer_from_file(
+        path,
+        |resolution, _| (resolution.width(), resolution.height(), vec![[0f32; 3]; resolution.width() * resolution.height()]),
+        |(w, _, px): &mut (usize, usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+            px[pos.y() * *w + pos.x()] = [r, g, b];
+        },
+    )
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let (w, h, px) = image.layer_data.channel_data.pixels;
+    Ok((w, h, px))
+}
+
+/// Settings of one comparison.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompareSettings {
+    /// Samples per pixel of each Mitsuba seed; ours renders `spp × seeds` in one go.
+    pub spp: u32,
+    /// Independent Mitsuba renders, to estimate its per-pixel variance (≥ 2).
+    pub seeds: u32,
+    /// Square image size (None: the scene's).
+    pub size: Option<u32>,
+    pub seed: u64,
+    pub max_depth: u32,
+    pub config: CompareConfig,
+}
+
+/// The outcome for one view.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ViewComparison {
+    pub view: ViewKind,
+    pub angle: ViewerAngle,
+    pub camera: Camera,
+    pub result: CompareResult,
+    pub ours_seconds: f64,
+    pub mitsuba: MitsubaInfo,
+    /// ours | Mitsuba | signed difference × 10.
+    pub picture: PathBuf,
+    pub scene_xml: PathBuf,
+}
+
+fn camera_for(scene: &Scene, kind: ViewKind, angle: &ViewerAngle, size: Option<u32>) -> Camera {
+    let mut camera = scene.camera(kind, angle);
+    if let Some(s) = size {
+        camera.width = s;
+        camera.height = s;
+    }
+    camera
+}
+
+/// Renders one view with both renderers and compares them. `ours_scene` is normally the same
+/// scene; the checker's own test passes a deliberately changed one to see it fail.
+#[allow(clippy::too_many_arguments)]
+pub fn compare_view(
+    scene: &Scene,
+    ours_scene: &Scene,
+    mesh: Option<&TriangleMesh>,
+    kind: ViewKind,
+    angle: &ViewerAngle,
+    settings: &CompareSettings,
+    runner: &MitsubaRunner,
+    out_dir: &Path,
+) -> Result<ViewComparison, String> {
+    if settings.seeds < 2 {
+        return Err("the comparison needs at least 2 Mitsuba seeds to estimate its variance".into());
+    }
+    let camera = camera_for(scene, kind, angle, settings.size);
+    let dir = out_dir.join(format!("angle{:02}_{}", angle.index, kind.name()));
+    let mut render = RenderSettings::from_scene(ours_scene);
+    render.spp = settings.spp * settings.seeds;
+    render.seed = settings.seed;
+    render.max_depth = settings.max_depth;
+    let export = export_scene(
+        scene,
+        mesh,
+        &camera,
+        &MitsubaExportOptions {
+            spp: settings.spp,
+            seed: settings.seed,
+            max_depth: settings.max_depth,
+            rr_depth: render.rr_depth,
+            uncoloured_albedo: uncoloured_linear(&render),
+        },
+        &dir,
+    )
+    .map_err(|e| format!("{}: cannot export: {e}", dir.display()))?;
+    let info = runner.render(&export.scene_xml, settings.spp, settings.seeds, &dir, false)?;
+    let (mw, mh, m_mean) = read_rgb_exr(&dir.join("mitsuba_mean.exr"))?;
+    let (_, _, m_var) = read_rgb_exr(&dir.join("mitsuba_var.exr"))?;
+
+    let empty = TriangleMesh::default();
+    let world = build_world(ours_scene, mesh.unwrap_or(&empty), &render);
+    let t0 = Instant::now();
+    let film = render_world(&world, &camera, &render, 0);
+    let ours_seconds = t0.elapsed().as_secs_f64();
+    let a = &film.aovs;
+    if (a.width, a.height) != (mw, mh) {
+        return Err(format!("Mitsuba rendered {mw}×{mh}, ours {}×{}", a.width, a.height));
+    }
+    let ours = NoisyImage {
+        width: a.width,
+        height: a.height,
+        mean: &a.rgb,
+        variance: &a.variance,
+    };
+    let reference = NoisyImage {
+        width: mw,
+        height: mh,
+        mean: &m_mean,
+        variance: &m_var,
+    };
+    let result = compare_images(ours, reference, &settings.config)?;
+    let picture = dir.join("compare.png");
+    let img = side_by_side(ours, reference, auto_exposure(&m_mean), 10.0);
+    scenes::atomic::write_via_path(&picture, |tmp: &Path| -> Result<(), std::io::Error> {
+        img.save_with_format(tmp, image::ImageFormat::Png)
+            .map_err(std::io::Error::other)
+    })
+    .map_err(|e| format!("{}: {e}", picture.display()))?;
+    film.aovs
+        .write_exr(&dir.join("ours.exr"))
+        .map_err(|e| e.to_string())?;
+    Ok(ViewComparison {
+        view: kind,
+        angle: *angle,
+        camera,
+        result,
+        ours_seconds,
+        mitsuba: info,
+        picture,
+        scene_xml: export.scene_xml,
+    })
+}
+
+/// The linear albedo our renderer gives a mesh without colours.
+pub fn uncoloured_linear(settings: &RenderSettings) -> [f32; 3] {
+    settings.default_object_color.map(scenes::mesh::srgb_to_linear)
+}
+
+/// One timing run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SpeedRun {
+    pub renderer: String,
+    pub seconds: f64,
+    pub samples_per_second: f64,
+}
+
+/// Side-by-side speed of ours and Mitsuba variants on one camera: `runs` rounds, each running
+/// ours then every variant once (alternating, so load changes hit all alike).
+#[allow(clippy::too_many_arguments)]
+pub fn speed_compare(
+    scene: &Scene,
+    mesh: Option<&TriangleMesh>,
+    camera: &Camera,
+    spp: u32,
+    max_depth: u32,
+    variants: &[String],
+    runs: usize,
+    out_dir: &Path,
+) -> Result<Vec<SpeedRun>, String> {
+    let mut render = RenderSettings::from_scene(scene);
+    render.spp = spp;
+    render.max_depth = max_depth;
+    let export = export_scene(
+        scene,
+        mesh,
+        camera,
+        &MitsubaExportOptions {
+            spp,
+            seed: 0,
+            max_depth,
+            rr_depth: render.rr_depth,
+            uncoloured_albedo: uncoloured_linear(&render),
+        },
+        out_dir,
+    )
+    .map_err(|e| format!("{}: cannot export: {e}", out_dir.display()))?;
+    let runners: Vec<MitsubaRunner> = variants
+        .iter()
+        .map(|v| MitsubaRunner::locate(v))
+        .collect::<Result<_, _>>()?;
+    let empty = TriangleMesh::default();
+    let world = build_world(scene, mesh.unwrap_or(&empty), &render);
+    let samples = camera.width as f64 * camera.height as f64 * spp as f64;
+    let mut out = Vec::new();
+    for run in 0..runs {
+        let t0 = Instant::now();
+        let _film = render_world(&world, camera, &render, run as u64);
+        let s = t0.elapsed().as_secs_f64();
+        out.push(SpeedRun {
+            renderer: "mia".into(),
+            seconds: s,
+            samples_per_second: samples / s,
+        });
+        for r in &runners {
+            let dir = out_dir.join(&r.variant);
+            let info = r.render(&export.scene_xml, spp, 1, &dir, true)?;
+            out.push(SpeedRun {
+                renderer: format!("mitsuba {}", r.variant),
+                seconds: info.time_s[0],
+                samples_per_second: info.samples_per_second[0],
+            });
+        }
+    }
+    Ok(out)
+}

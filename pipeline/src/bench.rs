@@ -1,0 +1,293 @@
+//! `mia bench`: a suite of (pair, config) jobs, each designed, path-traced and evaluated, one
+//! JSON line per finished job in `results.jsonl` (or `results-shard-I-of-N.jsonl`), then the
+//! paper's tables (`tables.md`, `tables.json`).
+
+use crate::eval::{evaluate, DesignFacts};
+use crate::results_file;
+use crate::suite::{jobs, Job, PairSpec, Suite};
+use anyhow::{Context, Result};
+use metrics::results::BenchRecord;
+use optimizer::{DesignConfig, Method};
+use scenes::{Scene, ViewKind};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The optimizer settings of a table config label (the paper's rows).
+pub fn design_config_for(label: &str, grid: u32, iters: Option<u32>, seed: u64) -> Result<DesignConfig> {
+    let mut c = DesignConfig::default();
+    c.grid = grid as usize;
+    if let Some(i) = iters {
+        c.iters = i as usize;
+    }
+    c.seed = seed;
+    match label {
+        "Full" => {}
+        "-PAC" => c.pac.enabled = false,
+        "-PWA" => c.pwa.enabled = false,
+        "-IVP" => c.ivp.enabled = false,
+        "-SCD" => c.scd.enabled = false,
+        "SA" => c.method = Method::Sa,
+        "SAR" => c.method = Method::Sar,
+        "automia-dual" => c.method = Method::AutomiaDual,
+        other => anyhow::bail!("unknown config `{other}`"),
+    }
+    Ok(c)
+}
+
+/// A file-system-safe folder name for a config label.
+pub fn config_slug(label: &str) -> String {
+    match label.strip_prefix('-') {
+        Some(rest) => format!("no-{}", rest.to_lowercase()),
+        None => label.to_lowercase(),
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
+    pub suite: PathBuf,
+    pub out_dir: PathBuf,
+    pub shard: Option<(usize, usize)>,
+    pub resume: bool,
+    pub progress: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct BenchSummary {
+    pub results: PathBuf,
+    pub ran: usize,
+    pub skipped: usize,
+    pub failed: usize,
+    pub tables_md: Option<PathBuf>,
+}
+
+/// The pairs of a suite: its explicit `[[pairs]]` (paths resolved against the suite file)
+/// and, with a `[dataset]`, a generated set in `out_dir/dataset`.
+pub fn suite_pairs(suite: &Suite, out_dir: &Path) -> Result<Vec<PairSpec>> {
+    let mut pairs: Vec<PairSpec> = suite
+        .pairs
+        .iter()
+        .map(|p| PairSpec {
+            front: suite.resolve(&p.front),
+            mirror: suite.resolve(&p.mirror),
+            ..p.clone()
+        })
+        .collect();
+    if let Some(d) = &suite.dataset {
+        let dir = out_dir.join("dataset");
+        let manifest = metrics::dataset::generate(&dir, d.count, d.seed)
+            .map_err(|e| anyhow::anyhow!("{}: dataset: {e}", suite.source.display()))?;
+        for w in &manifest.warnings {
+            eprintln!("warning: {w}");
+        }
+        for e in manifest.pairs {
+            pairs.push(PairSpec {
+                id: e.id.clone(),
+                category: e.category.name().to_string(),
+                front: dir.join(&e.front),
+                mirror: dir.join(&e.mirror),
+            });
+        }
+    }
+    for p in &pairs {
+        for f in [&p.front, &p.mirror] {
+            anyhow::ensure!(f.exists(), "{}: pair `{}`: {} does not exist", suite.source.display(), p.id, f.display());
+        }
+    }
+    Ok(pairs)
+}
+
+fn results_path(out_dir: &Path, shard: Option<(usize, usize)>) -> PathBuf {
+    match shard {
+        None => out_dir.join("results.jsonl"),
+        Some((i, n)) => out_dir.join(format!("results-shard-{i}-of-{n}.jsonl")),
+    }
+}
+
+/// Resets the kernel's peak-RSS counter of this process (Linux: `5` to clear_refs), so each
+/// design's `peak_rss_bytes` is its own and not the largest of the whole run.
+fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// Designs, renders and evaluates one job; every failure becomes an error record.
+fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bool) -> BenchRecord {
+    let slug = config_slug(&job.config);
+    let design_rel = PathBuf::from("designs").join(&job.pair.id).join(&slug);
+    let render_rel = PathBuf::from("renders").join(&job.pair.id).join(&slug);
+    let mut record = BenchRecord {
+        suite: suite.display_name(),
+        pair_id: job.pair.id.clone(),
+        category: job.pair.category.clone(),
+        config: job.config.clone(),
+        method: String::new(),
+        grid: suite.grid,
+        iters: suite.iters.unwrap_or(0),
+        seed: suite.seed,
+        front: job.pair.front.display().to_string(),
+        mirror: job.pair.mirror.display().to_string(),
+        ss: 0.0,
+        cs: None,
+        nl: 0.0,
+        sl: 0.0,
+        design_ss: None,
+        design_cs: None,
+        time_s: 0.0,
+        peak_rss_bytes: 0,
+        printability: Default::default(),
+        views: Vec::new(),
+        design_dir: design_rel.display().to_string(),
+        render_dir: render_rel.display().to_string(),
+        error: None,
+    };
+    let result = (|| -> Result<()> {
+        let config = design_config_for(&job.config, suite.grid, suite.iters, suite.seed)?;
+        record.method = config.method.name().to_string();
+        record.iters = config.iters as u32;
+        let design_dir = out_dir.join(&design_rel);
+        reset_peak_rss();
+        let summary = optimizer::run_design(scene, &job.pair.front, &job.pair.mirror, &config, &design_dir, progress)
+            .map_err(|e| anyhow::anyhow!("design: {e}"))?;
+        let mesh_path = design_dir.join("design.ply");
+        let mesh = scenes::mesh_io::read_mesh(&mesh_path)?;
+        let mut settings = pathtracer::RenderSettings::from_scene(scene);
+        settings.spp = suite.spp;
+        settings.seed = suite.seed;
+        settings.size = Some([suite.render_size, suite.render_size]);
+        let mut views = vec![ViewKind::Direct, ViewKind::Mirror];
+        if suite.hero {
+            views.push(ViewKind::Hero);
+        }
+        let angles = scenes::sample_angles(&scene.viewer, suite.angles, suite.seed);
+        let render_dir = out_dir.join(&render_rel);
+        pathtracer::render_scene_with_source(scene, &mesh, Some(&mesh_path), &angles, &views, &settings, &render_dir, false)
+            .map_err(|e| anyhow::anyhow!("render: {e}"))?;
+        let design_json = crate::eval::read_design_json(&design_dir)?;
+        let facts: DesignFacts = crate::eval::design_facts(&design_json);
+        let ev = evaluate(&render_dir, &mesh_path, &job.pair.front, &job.pair.mirror, &config.targets, Some(facts.clone()))?;
+        record.ss = ev.ss;
+        record.cs = ev.cs;
+        record.nl = ev.nl;
+        record.sl = ev.sl;
+        record.design_ss = facts.design_ss;
+        record.design_cs = if summary.mesh.as_ref().is_some() && ev.cs.is_some() { facts.design_cs } else { None };
+        record.time_s = summary.timings.total;
+        record.peak_rss_bytes = summary.peak_rss_bytes;
+        crate::write_json_atomic(&render_dir.join("metrics.json"), &ev)?;
+        record.printability = ev.printability;
+        record.views = ev.views;
+        Ok(())
+    })();
+    if let Err(e) = result {
+        record.error = Some(format!("{e:#}"));
+    }
+    record
+}
+
+/// Runs a suite file (or one shard of it).
+pub fn run_bench(opts: &BenchOptions) -> Result<BenchSummary> {
+    let suite = Suite::load(&opts.suite)?;
+    let scene_path = suite.resolve(&suite.scene);
+    let scene = Scene::load(&scene_path).with_context(|| format!("suite {}", opts.suite.display()))?;
+    run_suite(&suite, &scene, opts)
+}
+
+/// Runs a suite already in memory with its scene (the demo builds one).
+pub fn run_suite(suite: &Suite, scene: &Scene, opts: &BenchOptions) -> Result<BenchSummary> {
+    let scene_path = scene.source.clone().unwrap_or_else(|| PathBuf::from("<built-in scene>"));
+    std::fs::create_dir_all(&opts.out_dir)
+        .with_context(|| format!("{}: cannot create the bench folder", opts.out_dir.display()))?;
+    let results = results_path(&opts.out_dir, opts.shard);
+    if results.exists() && !opts.resume {
+        anyhow::bail!(
+            "{}: results exist already; pass --resume to continue that run, or choose another --out",
+            results.display()
+        );
+    }
+    let pairs = suite_pairs(suite, &opts.out_dir)?;
+    let all = jobs(&pairs, &suite.configs, opts.shard);
+    let done = results_file::finished(&results_file::load(&results)?);
+    crate::write_json_atomic(
+        &opts.out_dir.join("suite.json"),
+        &serde_json::json!({
+            "suite": suite.display_name(),
+            "file": suite.source,
+            "scene": scene_path,
+            "grid": suite.grid,
+            "iters": suite.iters,
+            "angles": suite.angles,
+            "spp": suite.spp,
+            "render_size": suite.render_size,
+            "seed": suite.seed,
+            "configs": suite.configs,
+            "pairs": pairs.iter().map(|p| serde_json::json!({"id": p.id, "category": p.category, "front": p.front, "mirror": p.mirror})).collect::<Vec<_>>(),
+        }),
+    )?;
+    let bar = crate::progress_bar(opts.progress, all.len() as u64, "bench");
+    let (mut ran, mut skipped, mut failed) = (0, 0, 0);
+    let t0 = Instant::now();
+    for job in &all {
+        bar.set_message(format!("{} / {}", job.pair.id, job.config));
+        if done.contains(&job.key()) {
+            skipped += 1;
+            bar.inc(1);
+            continue;
+        }
+        let record = run_job(suite, scene, job, &opts.out_dir, false);
+        if let Some(e) = &record.error {
+            failed += 1;
+            bar.suspend(|| eprintln!("warning: {} / {}: {e}", job.pair.id, job.config));
+        }
+        results_file::append(&results, &record)?;
+        ran += 1;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let tables_md = if opts.shard.is_none() {
+        Some(write_tables(&opts.out_dir, &results_file::load(&results)?)?)
+    } else {
+        None
+    };
+    if opts.progress {
+        eprintln!("bench: {ran} run, {skipped} skipped, {failed} failed in {:.0} s", t0.elapsed().as_secs_f64());
+    }
+    Ok(BenchSummary {
+        results,
+        ran,
+        skipped,
+        failed,
+        tables_md,
+    })
+}
+
+/// Writes `tables.md` and `tables.json` from records; returns the Markdown path.
+pub fn write_tables(out_dir: &Path, records: &[BenchRecord]) -> Result<PathBuf> {
+    let tables = metrics::tables::build_tables(records);
+    let md = out_dir.join("tables.md");
+    scenes::atomic::write_bytes(&md, tables.to_markdown().as_bytes())?;
+    crate::write_json_atomic(&out_dir.join("tables.json"), &tables)?;
+    Ok(md)
+}
+
+/// `mia bench merge BDIR`: joins `results-shard-*.jsonl` (and any existing results.jsonl)
+/// into results.jsonl and writes the tables.
+pub fn merge_shards(out_dir: &Path) -> Result<(PathBuf, usize)> {
+    let mut inputs: Vec<PathBuf> = std::fs::read_dir(out_dir)
+        .with_context(|| format!("{}: cannot list the bench folder", out_dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("results-shard-") && n.ends_with(".jsonl"))
+        })
+        .collect();
+    inputs.sort();
+    anyhow::ensure!(!inputs.is_empty(), "{}: no results-shard-*.jsonl to merge", out_dir.display());
+    let out = out_dir.join("results.jsonl");
+    if out.exists() {
+        inputs.insert(0, out.clone());
+    }
+    let refs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
+    let records = results_file::merge(&refs, &out)?;
+    write_tables(out_dir, &records)?;
+    Ok((out, records.len()))
+}

@@ -1,0 +1,186 @@
+//! `mia verify`: render any mesh (ours or another tool's) in the scene, measure it against the
+//! two targets, and say per view and angle whether the illusion holds and, where it does not,
+//! the likely reason from the scene's geometry checks.
+
+use crate::eval::{evaluate, Evaluation};
+use anyhow::Result;
+use scenes::{check_scene, sample_angles, Scene, ViewKind};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Thresholds of the verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct VerdictConfig {
+    /// SS at or above this is "good" (default 0.9).
+    pub good_ss: f64,
+    /// SS below this is "poor", and fails the verification (default 0.75).
+    pub poor_ss: f64,
+    /// NL above this is called out as stray geometry (default 0.1).
+    pub noisy_nl: f64,
+    /// CS above this is called out as wrong colours (default 0.1).
+    pub wrong_cs: f64,
+}
+
+impl Default for VerdictConfig {
+    fn default() -> Self {
+        VerdictConfig {
+            good_ss: 0.9,
+            poor_ss: 0.75,
+            noisy_nl: 0.1,
+            wrong_cs: 0.1,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct VerifyOptions {
+    pub scene: Scene,
+    pub angles: usize,
+    pub spp: u32,
+    pub size: Option<[u32; 2]>,
+    pub seed: u64,
+    pub fit: bool,
+    pub out_dir: PathBuf,
+    pub verdict: VerdictConfig,
+    pub progress: bool,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Verdict {
+    pub view: String,
+    pub angle_index: usize,
+    pub elevation_deg: f64,
+    pub azimuth_deg: f64,
+    pub ss: f64,
+    /// good, fair or poor.
+    pub grade: String,
+    pub message: String,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct VerifyReport {
+    pub evaluation: Evaluation,
+    pub verdicts: Vec<Verdict>,
+    /// True when no view at any angle is poor.
+    pub pass: bool,
+    pub warnings: Vec<String>,
+}
+
+/// Renders `mesh_path` and judges it.
+pub fn verify(mesh_path: &Path, front: &Path, mirror: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
+    let scene = &opts.scene;
+    let mesh = scenes::mesh_io::read_mesh(mesh_path)?;
+    let angles = sample_angles(&scene.viewer, opts.angles, opts.seed);
+    let mut settings = pathtracer::RenderSettings::from_scene(scene);
+    settings.spp = opts.spp;
+    settings.seed = opts.seed;
+    settings.size = opts.size;
+    settings.fit = opts.fit;
+    let render_dir = opts.out_dir.join("renders");
+    let summary = pathtracer::render_scene_with_source(
+        scene,
+        &mesh,
+        Some(mesh_path),
+        &angles,
+        &[ViewKind::Direct, ViewKind::Mirror, ViewKind::Hero],
+        &settings,
+        &render_dir,
+        opts.progress,
+    )
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // Evaluate the mesh as rendered (after --fit the renders show the fitted mesh).
+    let eval_mesh = if opts.fit {
+        let fitted = pathtracer::fit_mesh(&mesh, &scene.object);
+        let p = opts.out_dir.join("fitted.ply");
+        fitted.write_ply(&p, scenes::PlyColors::SrgbUchar)?;
+        p
+    } else {
+        mesh_path.to_path_buf()
+    };
+    let evaluation = evaluate(&render_dir, &eval_mesh, front, mirror, &Default::default(), None)?;
+    let checks = check_scene(scene, &angles);
+    // The lowest sampled elevation from which the reflection is unobstructed and inside the
+    // mirror, to say where the illusion starts to hold.
+    let clear_from = checks
+        .angles
+        .iter()
+        .filter(|c| c.occluded_fraction == 0.0 && c.outside_mirror_fraction == 0.0)
+        .map(|c| c.angle.elevation_deg)
+        .fold(f32::INFINITY, f32::min);
+    let v = &opts.verdict;
+    let mut verdicts = Vec::new();
+    for m in &evaluation.views {
+        let grade = if m.ss >= v.good_ss {
+            "good"
+        } else if m.ss >= v.poor_ss {
+            "fair"
+        } else {
+            "poor"
+        };
+        let mut reasons: Vec<String> = Vec::new();
+        if let Some(c) = checks.angles.iter().find(|c| c.angle.index == m.angle_index) {
+            if m.view == "mirror" && c.occluded_fraction > 0.0 {
+                let below = if clear_from.is_finite() {
+                    format!(" below {clear_from:.0}°")
+                } else {
+                    String::new()
+                };
+                reasons.push(format!(
+                    "the object hides its own reflection{below} ({:.0}% of the design volume's reflection is blocked here)",
+                    100.0 * c.occluded_fraction
+                ));
+            }
+            if m.view == "mirror" && c.outside_mirror_fraction > 0.0 {
+                reasons.push(format!(
+                    "{:.0}% of the reflection falls outside the mirror (it needs a radius of {:.1} cm)",
+                    100.0 * c.outside_mirror_fraction,
+                    100.0 * c.required_mirror_radius
+                ));
+            }
+        }
+        if m.nl > v.noisy_nl {
+            reasons.push(format!("stray geometry: {:.0}% of the silhouette lies off the target (NL {:.2})", 100.0 * m.nl, m.nl));
+        }
+        if let Some(cs) = m.cs {
+            if cs > v.wrong_cs {
+                reasons.push(format!("colours differ from the target by {cs:.2} on average"));
+            }
+        }
+        if grade != "good" && reasons.is_empty() {
+            reasons.push(if m.predicted_pixels < m.target_pixels {
+                "the silhouette is smaller than the target (missing parts)".to_string()
+            } else {
+                "the silhouette does not match the target's shape".to_string()
+            });
+        }
+        let mut message = format!(
+            "{} view: SS {:.2} at Θ = {:.0}°, φ = {:.0}°: {grade}",
+            m.view, m.ss, m.elevation_deg, m.azimuth_deg
+        );
+        if !reasons.is_empty() {
+            message.push_str(": ");
+            message.push_str(&reasons.join("; "));
+        }
+        verdicts.push(Verdict {
+            view: m.view.clone(),
+            angle_index: m.angle_index,
+            elevation_deg: m.elevation_deg,
+            azimuth_deg: m.azimuth_deg,
+            ss: m.ss,
+            grade: grade.to_string(),
+            message,
+        });
+    }
+    let pass = verdicts.iter().all(|v| v.grade != "poor");
+    let mut warnings = summary.warnings.clone();
+    warnings.extend(checks.warnings.iter().map(|w| w.message.clone()));
+    let report = VerifyReport {
+        evaluation,
+        verdicts,
+        pass,
+        warnings,
+    };
+    crate::write_json_atomic(&opts.out_dir.join("verify.json"), &report)?;
+    crate::write_json_atomic(&opts.out_dir.join("metrics.json"), &report.evaluation)?;
+    Ok(report)
+}

@@ -1,0 +1,189 @@
+//! `mia design`: two target images to a printable, vertex-coloured mirror-illusion mesh.
+
+use crate::GlobalArgs;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use optimizer::{checkpoint, run_design_resumable, DesignConfig, Method};
+use scenes::{Projection, Scene};
+use std::path::{Path, PathBuf};
+
+/// The default scene, used when `scenes/desk_mirror.toml` is not in the working directory.
+const EMBEDDED_SCENE: &str = include_str!("../scenes/desk_mirror.toml");
+const DEFAULT_SCENE: &str = "scenes/desk_mirror.toml";
+
+#[derive(Args, Debug)]
+pub struct DesignArgs {
+    /// Picture A, seen directly (PNG/JPEG/WebP; transparency or a plain background).
+    #[arg(long, value_name = "A.png", required_unless_present = "resume")]
+    pub front: Option<PathBuf>,
+    /// Picture B, as the viewer sees it in the mirror.
+    #[arg(long, value_name = "B.png", required_unless_present = "resume")]
+    pub mirror: Option<PathBuf>,
+    /// Scene file (default: scenes/desk_mirror.toml, or the built-in copy if that file is
+    /// not in the working directory).
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+    /// Output folder (design.ply, design.obj, density.npy, color.npy, design.json,
+    /// previews, checkpoint); with --resume, defaults to the resumed folder.
+    #[arg(long, value_name = "DIR", required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// Voxels per side of the design grid, 16–512 (default 128).
+    #[arg(long, value_name = "N")]
+    pub grid: Option<usize>,
+    /// Optimisation iterations (default 800).
+    #[arg(long, value_name = "N")]
+    pub iters: Option<usize>,
+    /// Seed of every random choice (default 0).
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// automia (default), automia-dual, sar or sa.
+    #[arg(long, value_name = "METHOD")]
+    pub method: Option<String>,
+    /// Turn off pruning by component scores.
+    #[arg(long)]
+    pub no_pac: bool,
+    /// Turn off the distance-weighted shape loss.
+    #[arg(long)]
+    pub no_pwa: bool,
+    /// Turn off interior volume preservation.
+    #[arg(long)]
+    pub no_ivp: bool,
+    /// Turn off staged shape/colour decoupling (one joint stage).
+    #[arg(long)]
+    pub no_scd: bool,
+    /// Projection of the design views: perspective or orthographic (default: the scene's).
+    #[arg(long, value_name = "P")]
+    pub projection: Option<String>,
+    /// TOML file with any parameter of any stage (see design.json's `config`).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Continue an interrupted design from DIR/checkpoint.
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+}
+
+fn load_scene(path: Option<&Path>) -> Result<Scene> {
+    match path {
+        Some(p) => Ok(Scene::load(p)?),
+        None if Path::new(DEFAULT_SCENE).is_file() => Ok(Scene::load(Path::new(DEFAULT_SCENE))?),
+        None => Ok(Scene::parse(
+            EMBEDDED_SCENE,
+            Path::new("<built-in desk_mirror.toml>"),
+        )?),
+    }
+}
+
+pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
+    let header = match &args.resume {
+        Some(dir) => Some(checkpoint::read_header(&dir.join(checkpoint::FILE_NAME))?.0),
+        None => None,
+    };
+    let mut cfg = match (&args.config, &header) {
+        (Some(p), _) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("{}: cannot read config", p.display()))?;
+            DesignConfig::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+        }
+        (None, Some(h)) => h.config.clone(),
+        (None, None) => DesignConfig::default(),
+    };
+    if let Some(g) = args.grid {
+        cfg.grid = g;
+    }
+    if let Some(i) = args.iters {
+        cfg.iters = i;
+    }
+    if let Some(s) = args.seed {
+        cfg.seed = s;
+    }
+    if let Some(m) = &args.method {
+        cfg.method = Method::parse(m).with_context(|| {
+            format!("--method `{m}`: expected automia, automia-dual, sar or sa")
+        })?;
+    }
+    if let Some(p) = &args.projection {
+        cfg.projection = Some(match p.as_str() {
+            "perspective" => Projection::Perspective,
+            "orthographic" => Projection::Orthographic,
+            _ => bail!("--projection `{p}`: expected perspective or orthographic"),
+        });
+    }
+    cfg.pac.enabled &= !args.no_pac;
+    cfg.pwa.enabled &= !args.no_pwa;
+    cfg.ivp.enabled &= !args.no_ivp;
+    cfg.scd.enabled &= !args.no_scd;
+    let pick = |given: &Option<PathBuf>, saved: Option<&PathBuf>, what: &str| -> Result<PathBuf> {
+        given
+            .clone()
+            .or_else(|| saved.cloned())
+            .with_context(|| format!("--{what} is required"))
+    };
+    let front = pick(&args.front, header.as_ref().map(|h| &h.front), "front")?;
+    let mirror = pick(&args.mirror, header.as_ref().map(|h| &h.mirror), "mirror")?;
+    let out = pick(&args.out, args.resume.as_ref(), "out")?;
+    let saved = header
+        .as_ref()
+        .filter(|_| args.scene.is_none())
+        .and_then(|h| {
+            let text = h.scene_toml.as_ref()?;
+            let name = h
+                .scene
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("<checkpoint scene>"));
+            Some((text.clone(), name))
+        });
+    let scene = match saved {
+        Some((text, name)) => {
+            let mut s = Scene::parse(&text, &name)?;
+            s.source = Some(name);
+            s
+        }
+        None => load_scene(args.scene.as_deref())?,
+    };
+    let summary = run_design_resumable(
+        &scene,
+        &front,
+        &mirror,
+        &cfg,
+        &out,
+        !global.quiet,
+        args.resume.as_deref(),
+    )?;
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
+    }
+    if !summary.completed {
+        if !global.quiet {
+            println!(
+                "stopped after iteration {} of {}; continue with `mia design --resume {}`",
+                summary.iterations_done,
+                summary.iters,
+                out.display()
+            );
+        }
+        return Ok(());
+    }
+    if !global.quiet {
+        let m = summary.mesh.expect("a completed design has a mesh");
+        println!(
+            "{} {}³ in {:.1} s (targets {:.1}, optimize {:.1}, mesh {:.1}), peak RSS {:.0} MB",
+            summary.method.name(),
+            summary.grid,
+            summary.timings.total,
+            summary.timings.targets,
+            summary.timings.optimize,
+            summary.timings.mesh,
+            summary.peak_rss_bytes as f64 / 1e6
+        );
+        println!(
+            "design-time IoU: direct {:.4}, mirror {:.4}; colour error: direct {:.4}, mirror {:.4}",
+            summary.iou[0], summary.iou[1], summary.colour_error[0], summary.colour_error[1]
+        );
+        println!(
+            "mesh: {} vertices, {} triangles, {} component(s), watertight {}, {:.2} cm³",
+            m.vertices, m.triangles, m.components, m.watertight, m.volume_cm3
+        );
+        println!("wrote {}", out.display());
+    }
+    Ok(())
+}

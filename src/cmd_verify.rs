@@ -1,0 +1,90 @@
+//! `mia verify`: path-trace any mesh in the scene and judge the illusion per view and angle.
+
+use crate::GlobalArgs;
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct VerifyArgs {
+    /// Mesh to verify (PLY or OBJ, with vertex colours), in scene coordinates; any tool's.
+    pub mesh: PathBuf,
+    /// Target seen directly.
+    #[arg(long)]
+    pub front: PathBuf,
+    /// Target as seen in the mirror.
+    #[arg(long)]
+    pub mirror: PathBuf,
+    /// Scene file (default: scenes/desk_mirror.toml, or the built-in copy of it).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Output folder for renders, metrics.json and verify.json.
+    #[arg(long, default_value = "verify-out")]
+    pub out: PathBuf,
+    /// Sampled viewer angles (default: the scene's `viewer.angles`).
+    #[arg(long, value_name = "K")]
+    pub angles: Option<usize>,
+    /// Samples per pixel (default 32).
+    #[arg(long, default_value_t = 32)]
+    pub spp: u32,
+    /// Square render size in pixels (default: the scene's image size).
+    #[arg(long, value_name = "W")]
+    pub size: Option<u32>,
+    /// Seed of the angle sampling and the renders (default: the scene's `render.seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Scale and centre a foreign mesh into the design volume first.
+    #[arg(long)]
+    pub fit: bool,
+    /// SS below which a view fails the verification.
+    #[arg(long, default_value_t = 0.75)]
+    pub min_ss: f64,
+    /// Print verify.json instead of the verdicts.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(global: &GlobalArgs, args: &VerifyArgs) -> Result<()> {
+    let scene = match &args.scene {
+        Some(p) => scenes::Scene::load(p)?,
+        None => pipeline::demo::default_scene()?,
+    };
+    for p in [&args.front, &args.mirror, &args.mesh] {
+        anyhow::ensure!(p.exists(), "{}: no such file", p.display());
+    }
+    let verdict = pipeline::verify::VerdictConfig {
+        poor_ss: args.min_ss,
+        ..Default::default()
+    };
+    let opts = pipeline::verify::VerifyOptions {
+        angles: args.angles.unwrap_or(scene.viewer.angles),
+        spp: args.spp,
+        size: args.size.map(|s| [s, s]),
+        seed: args.seed.unwrap_or(scene.render.seed),
+        fit: args.fit,
+        out_dir: args.out.clone(),
+        verdict,
+        progress: !global.quiet,
+        scene,
+    };
+    anyhow::ensure!(opts.angles >= 1, "--angles must be at least 1");
+    let report = pipeline::verify::verify(&args.mesh, &args.front, &args.mirror, &opts)?;
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else if !global.quiet {
+        for v in &report.verdicts {
+            println!("{}", v.message);
+        }
+        print!("{}", report.evaluation.table());
+        println!(
+            "verdict: {} (renders and verify.json in {})",
+            if report.pass { "PASS" } else { "FAIL" },
+            args.out.display()
+        );
+    }
+    anyhow::ensure!(report.pass, "the illusion fails at some sampled angles (SS below {})", args.min_ss);
+    Ok(())
+}
