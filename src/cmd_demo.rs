@@ -35,7 +35,11 @@ pub fn run(global: &GlobalArgs, args: &DemoArgs) -> Result<()> {
     let report = reports::write_report(&args.out, &report_dir, None, &meta)?;
     if !global.quiet {
         let r = &out.record;
-        println!("targets:  {}  {}", out.front.display(), out.mirror.display());
+        println!(
+            "targets:  {}  {}",
+            out.front.display(),
+            out.mirror.display()
+        );
         println!("design:   {}", out.design_dir.join("design.ply").display());
         println!("renders:  {}", out.render_dir.display());
         println!("report:   {}", report.index.display());
@@ -53,7 +57,11 @@ pub fn run(global: &GlobalArgs, args: &DemoArgs) -> Result<()> {
             r.time_s,
             r.peak_rss_bytes as f64 / 1e6,
             r.printability.components,
-            if r.printability.watertight { "watertight" } else { "NOT watertight" }
+            if r.printability.watertight {
+                "watertight"
+            } else {
+                "NOT watertight"
+            }
         );
         println!("demo finished in {:.0} s", t0.elapsed().as_secs_f64());
     }

@@ -23,7 +23,10 @@ pub struct EvalArgs {
 
 pub fn run(global: &GlobalArgs, args: &EvalArgs) -> Result<()> {
     let ev = pipeline::eval::evaluate_design(&args.design, &args.renders)?;
-    let out = args.out.clone().unwrap_or_else(|| args.renders.join("metrics.json"));
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.renders.join("metrics.json"));
     pipeline::write_json_atomic(&out, &ev)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&ev)?);

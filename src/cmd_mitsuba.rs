@@ -6,9 +6,11 @@ use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use pathtracer::compare::CompareConfig;
 use pathtracer::mitsuba::{export_scene, MitsubaExportOptions};
-use pathtracer::mitsuba_runner::{compare_view, speed_compare, uncoloured_linear, CompareSettings, MitsubaRunner};
+use pathtracer::mitsuba_runner::{
+    compare_views, speed_compare, uncoloured_linear, CompareSettings, MitsubaRunner,
+};
 use scenes::{sample_angles, Scene, TriangleMesh, ViewKind};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(Subcommand, Debug)]
 pub enum MitsubaCommand {
@@ -88,6 +90,9 @@ pub struct CompareArgs {
     /// Longest path in segments for both renderers (default: the scene's `render.max_depth`).
     #[arg(long, value_name = "D")]
     pub max_depth: Option<u32>,
+    /// Side of the square tiles whose z-scores are tested, pixels.
+    #[arg(long, default_value_t = 8)]
+    pub block: usize,
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
@@ -162,38 +167,6 @@ fn export(global: &GlobalArgs, a: &ExportArgs) -> Result<()> {
     Ok(())
 }
 
-/// Compares the listed views; returns the comparisons (also written to compare.json).
-pub fn compare_views(
-    scene: &Scene,
-    ours_scene: &Scene,
-    mesh: Option<&TriangleMesh>,
-    views: &[ViewKind],
-    angle_index: usize,
-    settings: &CompareSettings,
-    variant: &str,
-    out: &Path,
-) -> Result<Vec<pathtracer::mitsuba_runner::ViewComparison>> {
-    let runner = MitsubaRunner::locate(variant).map_err(anyhow::Error::msg)?;
-    let angle = angle_of(scene, angle_index)?;
-    let mut results = Vec::new();
-    for &kind in views {
-        let c = compare_view(scene, ours_scene, mesh, kind, &angle, settings, &runner, out)
-            .map_err(anyhow::Error::msg)?;
-        results.push(c);
-    }
-    pipeline::write_json_atomic(
-        &out.join("compare.json"),
-        &serde_json::json!({
-            "scene": scene.source,
-            "settings": settings,
-            "variant": variant,
-            "views": results,
-            "pass": results.iter().all(|c| c.result.pass),
-        }),
-    )?;
-    Ok(results)
-}
-
 fn compare(global: &GlobalArgs, a: &CompareArgs) -> Result<()> {
     let (scene, mesh) = a.input.load()?;
     let views: Vec<ViewKind> = a.views.split(',').map(parse_view).collect::<Result<_>>()?;
@@ -203,9 +176,23 @@ fn compare(global: &GlobalArgs, a: &CompareArgs) -> Result<()> {
         size: Some(a.size),
         seed: scene.render.seed,
         max_depth: a.max_depth.unwrap_or(scene.render.max_depth),
-        config: CompareConfig::default(),
+        config: CompareConfig {
+            block: a.block,
+            ..CompareConfig::default()
+        },
     };
-    let results = compare_views(&scene, &scene, mesh.as_ref(), &views, a.angle, &settings, &a.variant, &a.out)?;
+    let runner = MitsubaRunner::locate(&a.variant).map_err(anyhow::Error::msg)?;
+    let angle = angle_of(&scene, a.angle)?;
+    let results = compare_views(
+        &scene,
+        mesh.as_ref(),
+        &views,
+        &angle,
+        &settings,
+        &runner,
+        &a.out,
+    )
+    .map_err(anyhow::Error::msg)?;
     let mut failed = 0;
     for c in &results {
         let r = &c.result;
@@ -228,7 +215,11 @@ fn compare(global: &GlobalArgs, a: &CompareArgs) -> Result<()> {
         }
         failed += !r.pass as usize;
     }
-    anyhow::ensure!(failed == 0, "{failed} of {} views differ from Mitsuba beyond noise", results.len());
+    anyhow::ensure!(
+        failed == 0,
+        "{failed} of {} views differ from Mitsuba beyond noise",
+        results.len()
+    );
     Ok(())
 }
 
@@ -252,9 +243,22 @@ fn bench(global: &GlobalArgs, a: &BenchArgs) -> Result<()> {
     let mut camera = scene.camera(parse_view(&a.view)?, &angle);
     camera.width = a.size;
     camera.height = a.size;
-    let variants: Vec<String> = a.variants.split(',').map(|s| s.trim().to_string()).collect();
-    let runs = speed_compare(&scene, mesh.as_ref(), &camera, a.spp, scene.render.max_depth, &variants, a.runs, &a.out)
-        .map_err(anyhow::Error::msg)?;
+    let variants: Vec<String> = a
+        .variants
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .collect();
+    let runs = speed_compare(
+        &scene,
+        mesh.as_ref(),
+        &camera,
+        a.spp,
+        scene.render.max_depth,
+        &variants,
+        a.runs,
+        &a.out,
+    )
+    .map_err(anyhow::Error::msg)?;
     let mut names: Vec<String> = Vec::new();
     for r in &runs {
         if !names.contains(&r.renderer) {
@@ -266,7 +270,12 @@ fn bench(global: &GlobalArgs, a: &BenchArgs) -> Result<()> {
         .map(|n| {
             (
                 n.clone(),
-                median(runs.iter().filter(|r| &r.renderer == n).map(|r| r.samples_per_second).collect()),
+                median(
+                    runs.iter()
+                        .filter(|r| &r.renderer == n)
+                        .map(|r| r.samples_per_second)
+                        .collect(),
+                ),
             )
         })
         .collect();
@@ -286,7 +295,12 @@ fn bench(global: &GlobalArgs, a: &BenchArgs) -> Result<()> {
             a.view, a.size, a.spp, threads, a.runs
         );
         for (n, m) in &medians {
-            println!("  {:<24} {:>7.3} M samples/s   ours / this = {:.2}", n, m / 1e6, ours / m);
+            println!(
+                "  {:<24} {:>7.3} M samples/s   ours / this = {:.2}",
+                n,
+                m / 1e6,
+                ours / m
+            );
         }
     }
     Ok(())

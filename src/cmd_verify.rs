@@ -85,6 +85,10 @@ pub fn run(global: &GlobalArgs, args: &VerifyArgs) -> Result<()> {
             args.out.display()
         );
     }
-    anyhow::ensure!(report.pass, "the illusion fails at some sampled angles (SS below {})", args.min_ss);
+    anyhow::ensure!(
+        report.pass,
+        "the illusion fails at some sampled angles (SS below {})",
+        args.min_ss
+    );
     Ok(())
 }

@@ -12,6 +12,7 @@ mod cmd_demo;
 mod cmd_design;
 mod cmd_eval;
 mod cmd_mitsuba;
+mod cmd_nightly;
 mod cmd_render;
 mod cmd_report;
 mod cmd_verify;
@@ -74,6 +75,9 @@ pub enum Command {
     Bench(cmd_bench::BenchArgs),
     /// Run the whole pipeline on a built-in pair: design, path-trace, evaluate, report.
     Demo(cmd_demo::DemoArgs),
+    /// Nightly quality job: bench a suite, write the report with past nights' trends, append
+    /// tonight to the history; exits 1 when a metric regressed beyond its confidence interval.
+    Nightly(cmd_nightly::NightlyArgs),
     /// Cross-check the path tracer against Mitsuba 3: export scenes, compare renders with
     /// statistics, time both renderers.
     #[command(subcommand)]
@@ -120,6 +124,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Verify(args) => cmd_verify::run(&cli.global, &args),
         Command::Bench(args) => cmd_bench::run(&cli.global, &args),
         Command::Demo(args) => cmd_demo::run(&cli.global, &args),
+        Command::Nightly(args) => cmd_nightly::run(&cli.global, &args),
         Command::Mitsuba(cmd) => cmd_mitsuba::run(&cli.global, &cmd),
     }
 }

@@ -1,11 +1,18 @@
 //! The object mesh in an obvhs compressed wide BVH (CWBVH, Ylitie et al. 2017), traversed
 //! eight children at a time, with the watertight triangle test at the leaves.
+//!
+//! obvhs builds the tree; for traversal its nodes are re-laid out once into [`WideNode`]s that
+//! hold the eight child boxes decoded to f32 (structure of arrays) next to the node's links.
+//! Decoding the 8-bit quantised planes on every visit was the single largest cost of a ray
+//! (profiled with callgrind: a third fewer instructions per ray); the decoded node costs 224
+//! instead of 80 bytes, a few MB for a mesh of 200k triangles. The traversal order
+//! (octant-sorted child slots, stack of node groups) is obvhs's `traverse!` macro, unchanged.
 
 use crate::shape::{TriangleHit, WatertightRay};
-use glam::{Vec3, Vec3A};
+use glam::{Vec3A, Vec4};
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
-use obvhs::cwbvh::CwBvh;
-use obvhs::ray::{Ray as BvhRay, RayHit};
+use obvhs::cwbvh::node::CwBvhNode;
+use obvhs::ray::safe_inverse;
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use scenes::TriangleMesh;
@@ -21,8 +28,161 @@ pub struct MeshHit {
     pub b: [f32; 3],
 }
 
+/// Depth of the traversal stack of node groups; obvhs validates its trees to stay below it
+/// and, like obvhs, a deeper tree overwrites the top entry instead of overflowing.
+const STACK_SIZE: usize = 32;
+
+/// Child boxes are entered no closer than this along the ray, as obvhs's own node test does
+/// (its `EPSILON`): it keeps the result identical to the quantised traversal.
+const BOX_TMIN: f32 = 1e-4;
+
+/// Number of set bits of each byte value: baseline x86-64 has no `popcnt` instruction, and
+/// the portable bit-counting sequence was a visible share of each node visit.
+const BITS_SET: [u8; 256] = {
+    let mut t = [0u8; 256];
+    let mut i = 0;
+    while i < 256 {
+        t[i] = (i as u32).count_ones() as u8;
+        i += 1;
+    }
+    t
+};
+
+/// One CWBVH node with decoded child boxes.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(16))]
+struct WideNode {
+    /// Child box planes `[min x, max x, min y, max y, min z, max z][child slot]`, rounded
+    /// outwards from the quantised boxes so they contain them; empty slots are inverted
+    /// (+∞ … −∞) and never hit.
+    planes: [[f32; 8]; 6],
+    /// Meta byte of each child slot (obvhs `child_meta`).
+    meta: u64,
+    child_base: u32,
+    primitive_base: u32,
+    imask: u32,
+}
+
+impl WideNode {
+    fn decode(n: &CwBvhNode) -> Self {
+        let mut planes = [[0.0f32; 8]; 6];
+        for axis in 0..3 {
+            let scale = f32::from_bits((n.e[axis] as u32) << 23) as f64;
+            let p = n.p[axis] as f64;
+            let (lo, hi) = match axis {
+                0 => (&n.child_min_x, &n.child_max_x),
+                1 => (&n.child_min_y, &n.child_max_y),
+                _ => (&n.child_min_z, &n.child_max_z),
+            };
+            for c in 0..8 {
+                if n.child_meta[c] == 0 {
+                    planes[2 * axis][c] = f32::INFINITY;
+                    planes[2 * axis + 1][c] = f32::NEG_INFINITY;
+                    continue;
+                }
+                let (a, b) = (p + scale * lo[c] as f64, p + scale * hi[c] as f64);
+                let (fa, fb) = (a as f32, b as f32);
+                planes[2 * axis][c] = if fa as f64 > a { fa.next_down() } else { fa };
+                planes[2 * axis + 1][c] = if (fb as f64) < b { fb.next_up() } else { fb };
+            }
+        }
+        WideNode {
+            planes,
+            meta: u64::from_le_bytes(n.child_meta),
+            child_base: n.child_base_idx,
+            primitive_base: n.primitive_base_idx,
+            imask: n.imask as u32,
+        }
+    }
+
+    /// The obvhs hit mask of the children whose boxes the ray enters within
+    /// (BOX_TMIN, tmax): child-group bits in the top byte, leaf triangle bits below.
+    #[inline(always)]
+    fn intersect(&self, r: &BoxRay, tmax: f32) -> u32 {
+        let tmin4 = Vec4::splat(BOX_TMIN);
+        let tmax4 = Vec4::splat(tmax);
+        let mut slots = 0u32;
+        for half in 0..2 {
+            let k = 4 * half;
+            let plane = |i: usize| Vec4::from_slice(&self.planes[i][k..k + 4]);
+            let tx0 = (plane(r.near[0]) - r.origin[0]) * r.inv[0];
+            let tx1 = (plane(r.near[0] ^ 1) - r.origin[0]) * r.inv[0];
+            let ty0 = (plane(r.near[1]) - r.origin[1]) * r.inv[1];
+            let ty1 = (plane(r.near[1] ^ 1) - r.origin[1]) * r.inv[1];
+            let tz0 = (plane(r.near[2]) - r.origin[2]) * r.inv[2];
+            let tz1 = (plane(r.near[2] ^ 1) - r.origin[2]) * r.inv[2];
+            let t0 = tx0.max(ty0).max(tz0.max(tmin4));
+            let t1 = tx1.min(ty1).min(tz1.min(tmax4));
+            slots |= t0.cmple(t1).bitmask() << k;
+        }
+        if slots == 0 {
+            return 0;
+        }
+        // obvhs `get_child_and_index_bits`: per slot, the bits to set and where.
+        let mut oct8 = r.oct_inv4 as u64;
+        oct8 |= oct8 << 32;
+        let meta8 = self.meta;
+        let is_inner8 = (meta8 & (meta8 << 1)) & 0x1010_1010_1010_1010;
+        let inner_mask8 = (is_inner8 >> 4) * 0xff;
+        let bit_index8 = (meta8 ^ (oct8 & inner_mask8)) & 0x1f1f_1f1f_1f1f_1f1f;
+        let child_bits8 = (meta8 >> 5) & 0x0707_0707_0707_0707;
+        let mut hit_mask = 0u32;
+        while slots != 0 {
+            let shift = 8 * slots.trailing_zeros();
+            slots &= slots - 1;
+            let bits = ((child_bits8 >> shift) & 0xff) as u32;
+            let index = ((bit_index8 >> shift) & 0xff) as u32;
+            hit_mask |= bits << index;
+        }
+        hit_mask
+    }
+}
+
+/// The per-ray constants of the box test.
+struct BoxRay {
+    origin: [Vec4; 3],
+    inv: [Vec4; 3],
+    /// Index in `WideNode::planes` of the near plane per axis (`^ 1` gives the far one).
+    near: [usize; 3],
+    /// obvhs's octant code, which orders the children front to back.
+    oct_inv4: u32,
+}
+
+impl BoxRay {
+    /// `inv_dir` is 1/dir; it is reused where obvhs's `safe_inverse` equals it (all but
+    /// near-zero components), saving three divisions per ray.
+    #[inline(always)]
+    fn new(origin: Vec3A, dir: Vec3A, inv_dir: Vec3A) -> Self {
+        let safe = |d: f32, inv: f32| {
+            if d.abs() <= f32::EPSILON {
+                safe_inverse(d)
+            } else {
+                inv
+            }
+        };
+        let inv = [
+            safe(dir.x, inv_dir.x),
+            safe(dir.y, inv_dir.y),
+            safe(dir.z, inv_dir.z),
+        ];
+        let oct_inv4 = (if dir.x < 0.0 { 0 } else { 0x0404_0404 })
+            | (if dir.y < 0.0 { 0 } else { 0x0202_0202 })
+            | (if dir.z < 0.0 { 0 } else { 0x0101_0101 });
+        BoxRay {
+            origin: [
+                Vec4::splat(origin.x),
+                Vec4::splat(origin.y),
+                Vec4::splat(origin.z),
+            ],
+            inv: inv.map(Vec4::splat),
+            near: std::array::from_fn(|a| 2 * a + (inv[a] < 0.0) as usize),
+            oct_inv4,
+        }
+    }
+}
+
 pub struct MeshAccel {
-    bvh: CwBvh,
+    nodes: Vec<WideNode>,
     /// Corners in BVH leaf order, so leaves read contiguous memory.
     corners: Vec<[Vec3A; 3]>,
     /// Input triangle index of each entry of `corners`.
@@ -46,6 +206,7 @@ impl MeshAccel {
             BvhBuildParams::slow_build(),
             &mut Duration::default(),
         );
+        let nodes = bvh.nodes.iter().map(WideNode::decode).collect();
         let original = bvh.primitive_indices.clone();
         let corners = original
             .iter()
@@ -55,18 +216,73 @@ impl MeshAccel {
             })
             .collect();
         MeshAccel {
-            bvh,
+            nodes,
             corners,
             original,
         }
     }
 
     pub fn is_empty(&self) -> bool {
-        self.corners.is_empty()
+        self.corners.is_empty() || self.nodes.is_empty()
     }
 
-    fn bvh_ray(origin: Vec3, dir: Vec3, tmin: f32, tmax: f32) -> BvhRay {
-        BvhRay::new(origin.into(), dir.into(), tmin, tmax)
+    /// obvhs's `traverse!` loop over [`WideNode`]s. Triangles are tested in the same order
+    /// as obvhs tests them; each accepted hit shrinks `tmax`, and with `ANY_HIT` the first
+    /// one ends the traversal.
+    #[inline(always)]
+    fn traverse<const ANY_HIT: bool>(
+        &self,
+        ray: &WatertightRay,
+        tmin: f32,
+        mut tmax: f32,
+    ) -> Option<(u32, TriangleHit)> {
+        let r = BoxRay::new(ray.origin, ray.dir, ray.inv_dir);
+        let mut stack = [(0u32, 0u32); STACK_SIZE];
+        let mut sp = 0usize;
+        let mut current = (0u32, 0x8000_0000u32);
+        let mut prims = (0u32, 0u32);
+        let mut best = None;
+        loop {
+            while prims.1 != 0 {
+                let local = 31 - prims.1.leading_zeros();
+                prims.1 &= !(1u32 << local);
+                let id = prims.0 + local;
+                let [a, b, c] = self.corners[id as usize];
+                if let Some(h) = ray.intersect(a, b, c, tmin, tmax) {
+                    best = Some((id, h));
+                    if ANY_HIT {
+                        return best;
+                    }
+                    tmax = h.t;
+                }
+            }
+            if current.1 & 0xff00_0000 != 0 {
+                let hits = current.1;
+                let offset = 31 - hits.leading_zeros();
+                current.1 &= !(1u32 << offset);
+                if current.1 & 0xff00_0000 != 0 {
+                    stack[sp] = current;
+                    sp = (sp + 1).min(STACK_SIZE - 1);
+                }
+                let slot = (offset - 24) ^ (r.oct_inv4 & 0xff);
+                // Internal children in the slots below `slot` (the low byte is the imask).
+                let relative = BITS_SET[(hits & !(0xffff_ffffu32 << slot) & 0xff) as usize] as u32;
+                let node = &self.nodes[(current.0 + relative) as usize];
+                let hit_mask = node.intersect(&r, tmax);
+                current = (node.child_base, (hit_mask & 0xff00_0000) | node.imask);
+                prims = (node.primitive_base, hit_mask & 0x00ff_ffff);
+            } else {
+                current = (0, 0);
+            }
+            if prims.1 == 0 && current.1 & 0xff00_0000 == 0 {
+                if sp == 0 {
+                    break;
+                }
+                sp -= 1;
+                current = stack[sp];
+            }
+        }
+        best
     }
 
     /// The closest hit with t in (tmin, tmax).
@@ -74,39 +290,20 @@ impl MeshAccel {
         if self.is_empty() {
             return None;
         }
-        let mut hit = RayHit::none();
-        let mut best: Option<TriangleHit> = None;
-        let r = Self::bvh_ray(ray.origin.into(), ray.dir.into(), tmin, tmax);
-        self.bvh.ray_traverse(r, &mut hit, |r, id| {
-            let [a, b, c] = self.corners[id];
-            match ray.intersect(a, b, c, r.tmin, r.tmax) {
-                Some(h) => {
-                    best = Some(h);
-                    h.t
-                }
-                None => f32::INFINITY,
-            }
-        });
-        // `best` is the last accepted candidate, which is the closest: every accepted hit
-        // lies before the ray's shrinking tmax.
-        best.map(|h| MeshHit {
-            t: h.t,
-            triangle: self.original[hit.primitive_id as usize],
-            b: h.b,
-        })
+        // The last accepted candidate is the closest: every accepted hit lies before the
+        // ray's shrinking tmax.
+        self.traverse::<false>(ray, tmin, tmax)
+            .map(|(id, h)| MeshHit {
+                t: h.t,
+                triangle: self.original[id as usize],
+                b: h.b,
+            })
     }
 
-    /// Whether anything lies on the ray within (tmin, tmax) (shadow rays).
+    /// Whether anything lies on the ray within (tmin, tmax) (shadow rays): stops at the first
+    /// triangle hit.
     pub fn occluded(&self, ray: &WatertightRay, tmin: f32, tmax: f32) -> bool {
-        if self.is_empty() {
-            return false;
-        }
-        let r = Self::bvh_ray(ray.origin.into(), ray.dir.into(), tmin, tmax);
-        !self.bvh.ray_traverse_miss(r, |r, id| {
-            let [a, b, c] = self.corners[id];
-            ray.intersect(a, b, c, r.tmin, r.tmax)
-                .map_or(f32::INFINITY, |h| h.t)
-        })
+        !self.is_empty() && self.traverse::<true>(ray, tmin, tmax).is_some()
     }
 }
 
@@ -114,6 +311,7 @@ impl MeshAccel {
 mod tests {
     use super::*;
     use crate::sampler::PixelSampler;
+    use glam::Vec3;
 
     fn random_mesh(rng: &mut PixelSampler, n: usize) -> TriangleMesh {
         let mut positions = Vec::new();

@@ -87,7 +87,11 @@ fn floored(v_a: f64, v_b: f64, value: f64, floor: f64) -> f64 {
 }
 
 /// Compares `ours` against `reference` (same size).
-pub fn compare_images(ours: NoisyImage, reference: NoisyImage, config: &CompareConfig) -> Result<CompareResult, String> {
+pub fn compare_images(
+    ours: NoisyImage,
+    reference: NoisyImage,
+    config: &CompareConfig,
+) -> Result<CompareResult, String> {
     if ours.width != reference.width || ours.height != reference.height {
         return Err(format!(
             "image sizes differ: ours {}×{}, reference {}×{}",
@@ -161,7 +165,13 @@ pub fn compare_images(ours: NoisyImage, reference: NoisyImage, config: &CompareC
         let (mo, mr) = (so / n as f64, sr / n as f64);
         let se = sv.sqrt() / n as f64;
         let d = mo - mr;
-        let rel = if mr.abs() > 0.0 { d.abs() / mr.abs() } else if d == 0.0 { 0.0 } else { f64::INFINITY };
+        let rel = if mr.abs() > 0.0 {
+            d.abs() / mr.abs()
+        } else if d == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        };
         let z = d / se;
         let name = ["R", "G", "B"][c];
         if z.abs() >= config.max_mean_se {
@@ -212,7 +222,12 @@ pub fn compare_images(ours: NoisyImage, reference: NoisyImage, config: &CompareC
 
 /// A side-by-side picture for people: ours | reference | signed difference × `gain` (red where
 /// ours is brighter, blue where the reference is), all tone-mapped with the same exposure.
-pub fn side_by_side(ours: NoisyImage, reference: NoisyImage, exposure: f32, gain: f32) -> image::RgbImage {
+pub fn side_by_side(
+    ours: NoisyImage,
+    reference: NoisyImage,
+    exposure: f32,
+    gain: f32,
+) -> image::RgbImage {
     let (w, h) = (ours.width as u32, ours.height as u32);
     let mut out = image::RgbImage::new(3 * w, h);
     let enc = |x: f32| (scenes::mesh::linear_to_srgb(x * exposure) * 255.0).round() as u8;
@@ -257,7 +272,14 @@ mod tests {
     use rand::{RngExt, SeedableRng};
 
     /// A smooth test picture with Gaussian noise of known variance per pixel mean.
-    fn noisy(w: usize, h: usize, scale: f32, sigma: f32, seed: u64, flip_x: bool) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+    fn noisy(
+        w: usize,
+        h: usize,
+        scale: f32,
+        sigma: f32,
+        seed: u64,
+        flip_x: bool,
+    ) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut mean = Vec::with_capacity(w * h);
         for y in 0..h {
@@ -283,7 +305,12 @@ mod tests {
     }
 
     fn img<'a>(w: usize, h: usize, m: &'a (Vec<[f32; 3]>, Vec<[f32; 3]>)) -> NoisyImage<'a> {
-        NoisyImage { width: w, height: h, mean: &m.0, variance: &m.1 }
+        NoisyImage {
+            width: w,
+            height: h,
+            mean: &m.0,
+            variance: &m.1,
+        }
     }
 
     #[test]
@@ -320,9 +347,23 @@ mod tests {
     fn exact_noise_free_images_pass_and_sizes_must_match() {
         let m = vec![[0.5f32; 3]; 16];
         let v = vec![[0f32; 3]; 16];
-        let a = NoisyImage { width: 4, height: 4, mean: &m, variance: &v };
-        assert!(compare_images(a, a, &CompareConfig::default()).unwrap().pass);
-        let b = NoisyImage { width: 2, height: 8, mean: &m, variance: &v };
+        let a = NoisyImage {
+            width: 4,
+            height: 4,
+            mean: &m,
+            variance: &v,
+        };
+        assert!(
+            compare_images(a, a, &CompareConfig::default())
+                .unwrap()
+                .pass
+        );
+        let b = NoisyImage {
+            width: 2,
+            height: 8,
+            mean: &m,
+            variance: &v,
+        };
         assert!(compare_images(a, b, &CompareConfig::default()).is_err());
     }
 }

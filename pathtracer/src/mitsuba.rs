@@ -63,7 +63,12 @@ fn rgb(c: [f32; 3]) -> String {
 /// A to_world matrix mapping the unit primitive's x, y, z axes onto `x`, `y`, `z` and its
 /// origin onto `origin`, written row-major as Mitsuba's `<matrix>` wants.
 fn matrix(x: Vec3, y: Vec3, z: Vec3, origin: Vec3) -> String {
-    let m = Mat4::from_cols(x.extend(0.0), y.extend(0.0), z.extend(0.0), origin.extend(1.0));
+    let m = Mat4::from_cols(
+        x.extend(0.0),
+        y.extend(0.0),
+        z.extend(0.0),
+        origin.extend(1.0),
+    );
     let r = m.transpose().to_cols_array();
     let values: Vec<String> = r.iter().map(|x| format!("{x:.9}")).collect();
     format!("<matrix value=\"{}\"/>", values.join(" "))
@@ -86,12 +91,21 @@ fn diffuse_one_sided(c: [f32; 3]) -> String {
     )
 }
 
-/// A rectangle centred at `center`, spanning `half_u`·u and `half_v`·v, facing `n`.
-fn rectangle(out: &mut String, id: &str, center: Vec3, u: Vec3, v: Vec3, n: Vec3, half: (f32, f32), body: &str) {
+/// Where a rectangle stands: centred at `center`, spanning ±`half.0`·u and ±`half.1`·v,
+/// facing `n` (u × v = n).
+struct Placement {
+    center: Vec3,
+    u: Vec3,
+    v: Vec3,
+    n: Vec3,
+    half: (f32, f32),
+}
+
+fn rectangle(out: &mut String, id: &str, p: &Placement, body: &str) {
     let _ = writeln!(
         out,
         "  <shape type=\"rectangle\" id=\"{id}\">\n    <transform name=\"to_world\">{}</transform>\n    {body}\n  </shape>",
-        matrix(u * half.0, v * half.1, n, center)
+        matrix(p.u * p.half.0, p.v * p.half.1, p.n, p.center)
     );
 }
 
@@ -158,20 +172,79 @@ pub fn export_scene(
         let h = 0.5 * (hi - lo);
         // Six inward-facing walls: (centre, u, v, inward normal, half sizes, colour).
         let walls = [
-            ("floor", Vec3::new(c.x, lo.y, c.z), Vec3::Z, Vec3::X, Vec3::Y, (h.z, h.x), room.floor_color),
-            ("ceiling", Vec3::new(c.x, hi.y, c.z), Vec3::X, Vec3::Z, -Vec3::Y, (h.x, h.z), room.ceiling_color),
-            ("wall_xmin", Vec3::new(lo.x, c.y, c.z), Vec3::Y, Vec3::Z, Vec3::X, (h.y, h.z), room.wall_color),
-            ("wall_xmax", Vec3::new(hi.x, c.y, c.z), Vec3::Z, Vec3::Y, -Vec3::X, (h.z, h.y), room.wall_color),
-            ("wall_zmin", Vec3::new(c.x, c.y, lo.z), Vec3::X, Vec3::Y, Vec3::Z, (h.x, h.y), room.wall_color),
-            ("wall_zmax", Vec3::new(c.x, c.y, hi.z), Vec3::Y, Vec3::X, -Vec3::Z, (h.y, h.x), room.wall_color),
+            (
+                "floor",
+                Vec3::new(c.x, lo.y, c.z),
+                Vec3::Z,
+                Vec3::X,
+                Vec3::Y,
+                (h.z, h.x),
+                room.floor_color,
+            ),
+            (
+                "ceiling",
+                Vec3::new(c.x, hi.y, c.z),
+                Vec3::X,
+                Vec3::Z,
+                -Vec3::Y,
+                (h.x, h.z),
+                room.ceiling_color,
+            ),
+            (
+                "wall_xmin",
+                Vec3::new(lo.x, c.y, c.z),
+                Vec3::Y,
+                Vec3::Z,
+                Vec3::X,
+                (h.y, h.z),
+                room.wall_color,
+            ),
+            (
+                "wall_xmax",
+                Vec3::new(hi.x, c.y, c.z),
+                Vec3::Z,
+                Vec3::Y,
+                -Vec3::X,
+                (h.z, h.y),
+                room.wall_color,
+            ),
+            (
+                "wall_zmin",
+                Vec3::new(c.x, c.y, lo.z),
+                Vec3::X,
+                Vec3::Y,
+                Vec3::Z,
+                (h.x, h.y),
+                room.wall_color,
+            ),
+            (
+                "wall_zmax",
+                Vec3::new(c.x, c.y, hi.z),
+                Vec3::Y,
+                Vec3::X,
+                -Vec3::Z,
+                (h.y, h.x),
+                room.wall_color,
+            ),
         ];
         for (id, center, u, v, n, half, color) in walls {
             debug_assert!((u.cross(v) - n).length() < 1e-6);
-            rectangle(&mut xml, id, center, u, v, n, half, &diffuse(color));
+            let p = Placement {
+                center,
+                u,
+                v,
+                n,
+                half,
+            };
+            rectangle(&mut xml, id, &p, &diffuse(color));
         }
     }
     if let Some(table) = &scene.table {
-        let half = Vec3::new(table.size[0] * 0.5, table.thickness * 0.5, table.size[1] * 0.5);
+        let half = Vec3::new(
+            table.size[0] * 0.5,
+            table.thickness * 0.5,
+            table.size[1] * 0.5,
+        );
         let center = table.top_center - Vec3::new(0.0, half.y, 0.0);
         let _ = writeln!(
             xml,
@@ -212,16 +285,14 @@ pub fn export_scene(
             rgb(light.radiance),
             diffuse([0.0; 3])
         );
-        rectangle(
-            &mut xml,
-            &format!("light{i}"),
-            light.center,
+        let p = Placement {
+            center: light.center,
             u,
             v,
             n,
-            (light.size[0] * 0.5, light.size[1] * 0.5),
-            &body,
-        );
+            half: (light.size[0] * 0.5, light.size[1] * 0.5),
+        };
+        rectangle(&mut xml, &format!("light{i}"), &p, &body);
     }
     if let Some(env) = &scene.environment {
         let _ = writeln!(

@@ -2,7 +2,9 @@
 //! makes) on an exported scene and compares its render with ours, view by view; and times the
 //! two renderers side by side.
 
-use crate::compare::{auto_exposure, compare_images, side_by_side, CompareConfig, CompareResult, NoisyImage};
+use crate::compare::{
+    auto_exposure, compare_images, side_by_side, CompareConfig, CompareResult, NoisyImage,
+};
 use crate::mitsuba::{export_scene, MitsubaExportOptions};
 use crate::{build_world, render_world, RenderSettings};
 use scenes::{Camera, Scene, TriangleMesh, ViewKind, ViewerAngle};
@@ -46,13 +48,17 @@ impl MitsubaRunner {
         let python = std::env::var_os("MIA_PYTHON")
             .map(PathBuf::from)
             .or_else(|| find_upwards(".venv/bin/python"))
-            .ok_or("no Python with Mitsuba: run scripts/setup (it creates .venv), or set MIA_PYTHON")?;
+            .ok_or(
+                "no Python with Mitsuba: run scripts/setup (it creates .venv), or set MIA_PYTHON",
+            )?;
         let script = std::env::var_os("MIA_MITSUBA_SCRIPT")
             .map(PathBuf::from)
             .or_else(|| find_upwards("scripts/mitsuba_render.py"))
             .ok_or("scripts/mitsuba_render.py not found: run from the repository, or set MIA_MITSUBA_SCRIPT")?;
         if !variant.ends_with("_rgb") {
-            return Err(format!("variant `{variant}`: use an *_rgb variant (spectral ones change colours)"));
+            return Err(format!(
+                "variant `{variant}`: use an *_rgb variant (spectral ones change colours)"
+            ));
         }
         Ok(MitsubaRunner {
             python,
@@ -62,7 +68,14 @@ impl MitsubaRunner {
     }
 
     /// Renders `scene_xml` with `seeds` independent seeds of `spp` samples each into `out`.
-    pub fn render(&self, scene_xml: &Path, spp: u32, seeds: u32, out: &Path, timing_only: bool) -> Result<MitsubaInfo, String> {
+    pub fn render(
+        &self,
+        scene_xml: &Path,
+        spp: u32,
+        seeds: u32,
+        out: &Path,
+        timing_only: bool,
+    ) -> Result<MitsubaInfo, String> {
         let mut cmd = Command::new(&self.python);
         cmd.arg(&self.script)
             .arg(scene_xml)
@@ -92,7 +105,8 @@ impl MitsubaRunner {
             ));
         }
         let info_path = out.join("mitsuba.json");
-        let text = std::fs::read_to_string(&info_path).map_err(|e| format!("{}: {e}", info_path.display()))?;
+        let text = std::fs::read_to_string(&info_path)
+            .map_err(|e| format!("{}: {e}", info_path.display()))?;
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", info_path.display()))
     }
 }
@@ -115,8 +129,16 @@ pub fn read_rgb_exr(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>), String
     use exr::prelude::*;
     let image = read_first_rgba_layer_from_file(
         path,
-        |resolution, _| (resolution.width(), resolution.height(), vec![[0f32; 3]; resolution.width() * resolution.height()]),
-        |(w, _, px): &mut (usize, usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+        |resolution, _| {
+            (
+                resolution.width(),
+                resolution.height(),
+                vec![[0f32; 3]; resolution.width() * resolution.height()],
+            )
+        },
+        |(w, _, px): &mut (usize, usize, Vec<[f32; 3]>),
+         pos,
+         (r, g, b, _a): (f32, f32, f32, f32)| {
             px[pos.y() * *w + pos.x()] = [r, g, b];
         },
     )
@@ -176,7 +198,9 @@ pub fn compare_view(
     out_dir: &Path,
 ) -> Result<ViewComparison, String> {
     if settings.seeds < 2 {
-        return Err("the comparison needs at least 2 Mitsuba seeds to estimate its variance".into());
+        return Err(
+            "the comparison needs at least 2 Mitsuba seeds to estimate its variance".into(),
+        );
     }
     let camera = camera_for(scene, kind, angle, settings.size);
     let dir = out_dir.join(format!("angle{:02}_{}", angle.index, kind.name()));
@@ -209,7 +233,10 @@ pub fn compare_view(
     let ours_seconds = t0.elapsed().as_secs_f64();
     let a = &film.aovs;
     if (a.width, a.height) != (mw, mh) {
-        return Err(format!("Mitsuba rendered {mw}×{mh}, ours {}×{}", a.width, a.height));
+        return Err(format!(
+            "Mitsuba rendered {mw}×{mh}, ours {}×{}",
+            a.width, a.height
+        ));
     }
     let ours = NoisyImage {
         width: a.width,
@@ -246,9 +273,42 @@ pub fn compare_view(
     })
 }
 
+/// Compares each of `views` at `angle` (ours rendered from the same scene) and writes
+/// `out_dir/compare.json` with every statistic and the verdict.
+pub fn compare_views(
+    scene: &Scene,
+    mesh: Option<&TriangleMesh>,
+    views: &[ViewKind],
+    angle: &ViewerAngle,
+    settings: &CompareSettings,
+    runner: &MitsubaRunner,
+    out_dir: &Path,
+) -> Result<Vec<ViewComparison>, String> {
+    let mut results = Vec::new();
+    for &kind in views {
+        results.push(compare_view(
+            scene, scene, mesh, kind, angle, settings, runner, out_dir,
+        )?);
+    }
+    let json = serde_json::json!({
+        "scene": scene.source,
+        "settings": settings,
+        "variant": runner.variant,
+        "views": results,
+        "pass": results.iter().all(|c| c.result.pass),
+    });
+    let path = out_dir.join("compare.json");
+    let text = serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?;
+    scenes::atomic::write_bytes(&path, text.as_bytes())
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(results)
+}
+
 /// The linear albedo our renderer gives a mesh without colours.
 pub fn uncoloured_linear(settings: &RenderSettings) -> [f32; 3] {
-    settings.default_object_color.map(scenes::mesh::srgb_to_linear)
+    settings
+        .default_object_color
+        .map(scenes::mesh::srgb_to_linear)
 }
 
 /// One timing run.

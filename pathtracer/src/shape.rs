@@ -160,31 +160,6 @@ pub struct Rect {
     pub normal: Vec3,
     e1_scaled: Vec3,
     e2_scaled: Vec3,
-    /// Centre and squared half-diagonal, widened by [`BOUND_MARGIN`]: a line farther than
-    /// that from the centre cannot meet the rectangle.
-    bound_center: Vec3,
-    bound_radius2: f32,
-}
-
-/// Relative widening of the bounding spheres used to reject rays before the division of an
-/// exact plane test. Rounding in the exact tests is below 1e-6 relative, so a ray rejected
-/// with this 2% (in squared distance) margin is one the exact test would reject too: the
-/// results do not change, only the work.
-const BOUND_MARGIN: f32 = 1.02;
-
-/// Whether the line `origin + t·dir` stays farther than `sqrt(radius2)` from `center`
-/// (squared distance `|(c − o) × d|² / |d|²`, compared without dividing).
-#[inline(always)]
-fn line_misses_sphere(origin: Vec3, dir: Vec3, center: Vec3, radius2: f32) -> bool {
-    let (oc, d) = (Vec3A::from(center - origin), Vec3A::from(dir));
-    oc.cross(d).length_squared() > radius2 * d.length_squared()
-}
-
-/// Whether `num / denom` is certainly not positive (then no hit can have t > 0): zero
-/// numerator or opposite signs, decided without the division. `denom` is non-zero.
-#[inline(always)]
-fn quotient_not_positive(num: f32, denom: f32) -> bool {
-    num == 0.0 || (num > 0.0) != (denom > 0.0)
 }
 
 impl Rect {
@@ -196,8 +171,6 @@ impl Rect {
             normal: e1.cross(e2).normalize(),
             e1_scaled: e1 / e1.length_squared(),
             e2_scaled: e2 / e2.length_squared(),
-            bound_center: corner + 0.5 * (e1 + e2),
-            bound_radius2: 0.25 * (e1 + e2).length_squared() * BOUND_MARGIN,
         }
     }
 
@@ -220,14 +193,7 @@ impl Rect {
         if denom == 0.0 {
             return None;
         }
-        let num = (self.corner - origin).dot(self.normal);
-        // Cheap exact rejections before the division (most rays pass lights by).
-        if (tmin >= 0.0 && quotient_not_positive(num, denom))
-            || line_misses_sphere(origin, dir, self.bound_center, self.bound_radius2)
-        {
-            return None;
-        }
-        let t = num / denom;
+        let t = (self.corner - origin).dot(self.normal) / denom;
         if !(t > tmin && t < tmax) {
             return None;
         }
@@ -256,8 +222,8 @@ impl AaBox {
     /// lanes (`Vec3A`): the same IEEE operations and min/max rule as the scalar `Vec3` ones,
     /// so the same values, in a third of the instructions.
     #[inline]
-    fn slabs(&self, origin: Vec3, inv_dir: Vec3) -> (Vec3A, Vec3A) {
-        let (o, inv) = (Vec3A::from(origin), Vec3A::from(inv_dir));
+    fn slabs(&self, origin: impl Into<Vec3A>, inv_dir: impl Into<Vec3A>) -> (Vec3A, Vec3A) {
+        let (o, inv) = (origin.into(), inv_dir.into());
         let t0 = (Vec3A::from(self.min) - o) * inv;
         let t1 = (Vec3A::from(self.max) - o) * inv;
         (t0.min(t1), t0.max(t1))
@@ -265,7 +231,13 @@ impl AaBox {
 
     /// Whether the ray segment (tmin, tmax) touches the box (for culling).
     #[inline]
-    pub fn overlaps(&self, origin: Vec3, inv_dir: Vec3, tmin: f32, tmax: f32) -> bool {
+    pub fn overlaps(
+        &self,
+        origin: impl Into<Vec3A>,
+        inv_dir: impl Into<Vec3A>,
+        tmin: f32,
+        tmax: f32,
+    ) -> bool {
         let (near, far) = self.slabs(origin, inv_dir);
         near.max_element().max(tmin) <= far.min_element().min(tmax)
     }
@@ -275,11 +247,12 @@ impl AaBox {
     #[inline]
     pub fn intersect(
         &self,
-        origin: Vec3,
-        inv_dir: Vec3,
+        origin: impl Into<Vec3A>,
+        inv_dir: impl Into<Vec3A>,
         tmin: f32,
         tmax: f32,
     ) -> Option<(f32, u8)> {
+        let inv_dir: Vec3A = inv_dir.into();
         let (near, far) = self.slabs(origin, inv_dir);
         let t_near = near.max_element();
         let t_far = far.min_element();
@@ -369,20 +342,12 @@ impl MirrorDisk {
         if denom == 0.0 {
             return None;
         }
-        let num = (self.center - origin).dot(self.normal);
-        // Cheap exact rejections before the division (most rays pass the small disk by).
-        let outer2 = self.outer_radius * self.outer_radius;
-        if (tmin >= 0.0 && quotient_not_positive(num, denom))
-            || line_misses_sphere(origin, dir, self.center, outer2 * BOUND_MARGIN)
-        {
-            return None;
-        }
-        let t = num / denom;
+        let t = (self.center - origin).dot(self.normal) / denom;
         if !(t > tmin && t < tmax) {
             return None;
         }
         let r2 = (origin + t * dir - self.center).length_squared();
-        if r2 > outer2 {
+        if r2 > self.outer_radius * self.outer_radius {
             return None;
         }
         let part = if r2 > self.radius * self.radius {

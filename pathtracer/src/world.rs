@@ -4,8 +4,8 @@
 use crate::bvh::MeshAccel;
 use crate::light::{LightSet, RectLight};
 use crate::material::{Bsdf, MirrorCoating};
-use crate::shape::{AaBox, DiskPart, MirrorDisk, Rect, WatertightRay};
-use glam::Vec3;
+use crate::shape::{recip, AaBox, DiskPart, MirrorDisk, Rect, WatertightRay};
+use glam::{Vec3, Vec3A};
 use scenes::mesh::srgb_to_linear;
 use scenes::{Scene, TriangleMesh};
 
@@ -173,11 +173,13 @@ impl World {
     /// The closest hit along `origin + t·dir`, t in (0, tmax); `dir` must be unit length.
     #[inline]
     pub fn intersect(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
-        let inv_dir = Vec3::ONE / dir;
+        let inv_dir = recip(dir);
+        // The box tests run in SIMD lanes: convert once per ray.
+        let (origin_a, inv_a) = (Vec3A::from(origin), Vec3A::from(inv_dir));
         let mut best_t = tmax;
         let mut surface = None;
-        if self.mesh_box.overlaps(origin, inv_dir, 0.0, best_t) {
-            let wray = WatertightRay::new(origin, dir);
+        if self.mesh_box.overlaps(origin_a, inv_a, 0.0, best_t) {
+            let wray = WatertightRay::with_inv_dir(origin, dir, inv_dir);
             if let Some(h) = self.accel.intersect(&wray, 0.0, best_t) {
                 best_t = h.t;
                 surface = Some(Surface::Object {
@@ -191,13 +193,13 @@ impl World {
             surface = Some(Surface::Mirror(part));
         }
         if let Some((b, _)) = &self.table {
-            if let Some((t, f)) = b.intersect(origin, inv_dir, 0.0, best_t) {
+            if let Some((t, f)) = b.intersect(origin_a, inv_a, 0.0, best_t) {
                 best_t = t;
                 surface = Some(Surface::Table(f));
             }
         }
         if let Some((b, _)) = &self.room {
-            if let Some((t, f)) = b.intersect(origin, inv_dir, 0.0, best_t) {
+            if let Some((t, f)) = b.intersect(origin_a, inv_a, 0.0, best_t) {
                 best_t = t;
                 surface = Some(Surface::Room(f));
             }
@@ -247,17 +249,19 @@ impl World {
     /// Whether anything blocks `origin + t·dir` for t in (0, tmax).
     #[inline]
     pub fn occluded(&self, origin: Vec3, dir: Vec3, tmax: f32) -> bool {
-        let inv_dir = Vec3::ONE / dir;
+        let inv_dir = recip(dir);
+        // The box tests run in SIMD lanes: convert once per ray.
+        let (origin_a, inv_a) = (Vec3A::from(origin), Vec3A::from(inv_dir));
         if self.disk.intersect(origin, dir, 0.0, tmax).is_some() {
             return true;
         }
         if let Some((b, _)) = &self.table {
-            if b.intersect(origin, inv_dir, 0.0, tmax).is_some() {
+            if b.intersect(origin_a, inv_a, 0.0, tmax).is_some() {
                 return true;
             }
         }
         if let Some((b, _)) = &self.room {
-            if b.intersect(origin, inv_dir, 0.0, tmax).is_some() {
+            if b.intersect(origin_a, inv_a, 0.0, tmax).is_some() {
                 return true;
             }
         }
@@ -268,10 +272,12 @@ impl World {
         {
             return true;
         }
-        self.mesh_box.overlaps(origin, inv_dir, 0.0, tmax)
-            && self
-                .accel
-                .occluded(&WatertightRay::new(origin, dir), 0.0, tmax)
+        self.mesh_box.overlaps(origin_a, inv_a, 0.0, tmax)
+            && self.accel.occluded(
+                &WatertightRay::with_inv_dir(origin, dir, inv_dir),
+                0.0,
+                tmax,
+            )
     }
 
     /// The material at a hit.

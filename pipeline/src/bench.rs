@@ -13,13 +13,19 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The optimizer settings of a table config label (the paper's rows).
-pub fn design_config_for(label: &str, grid: u32, iters: Option<u32>, seed: u64) -> Result<DesignConfig> {
-    let mut c = DesignConfig::default();
-    c.grid = grid as usize;
-    if let Some(i) = iters {
-        c.iters = i as usize;
-    }
-    c.seed = seed;
+pub fn design_config_for(
+    label: &str,
+    grid: u32,
+    iters: Option<u32>,
+    seed: u64,
+) -> Result<DesignConfig> {
+    let defaults = DesignConfig::default();
+    let mut c = DesignConfig {
+        grid: grid as usize,
+        iters: iters.map_or(defaults.iters, |i| i as usize),
+        seed,
+        ..defaults
+    };
     match label {
         "Full" => {}
         "-PAC" => c.pac.enabled = false,
@@ -90,7 +96,13 @@ pub fn suite_pairs(suite: &Suite, out_dir: &Path) -> Result<Vec<PairSpec>> {
     }
     for p in &pairs {
         for f in [&p.front, &p.mirror] {
-            anyhow::ensure!(f.exists(), "{}: pair `{}`: {} does not exist", suite.source.display(), p.id, f.display());
+            anyhow::ensure!(
+                f.exists(),
+                "{}: pair `{}`: {} does not exist",
+                suite.source.display(),
+                p.id,
+                f.display()
+            );
         }
     }
     Ok(pairs)
@@ -145,8 +157,15 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
         record.iters = config.iters as u32;
         let design_dir = out_dir.join(&design_rel);
         reset_peak_rss();
-        let summary = optimizer::run_design(scene, &job.pair.front, &job.pair.mirror, &config, &design_dir, progress)
-            .map_err(|e| anyhow::anyhow!("design: {e}"))?;
+        let summary = optimizer::run_design(
+            scene,
+            &job.pair.front,
+            &job.pair.mirror,
+            &config,
+            &design_dir,
+            progress,
+        )
+        .map_err(|e| anyhow::anyhow!("design: {e}"))?;
         let mesh_path = design_dir.join("design.ply");
         let mesh = scenes::mesh_io::read_mesh(&mesh_path)?;
         let mut settings = pathtracer::RenderSettings::from_scene(scene);
@@ -159,17 +178,37 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
         }
         let angles = scenes::sample_angles(&scene.viewer, suite.angles, suite.seed);
         let render_dir = out_dir.join(&render_rel);
-        pathtracer::render_scene_with_source(scene, &mesh, Some(&mesh_path), &angles, &views, &settings, &render_dir, false)
-            .map_err(|e| anyhow::anyhow!("render: {e}"))?;
+        pathtracer::render_scene_with_source(
+            scene,
+            &mesh,
+            Some(&mesh_path),
+            &angles,
+            &views,
+            &settings,
+            &render_dir,
+            false,
+        )
+        .map_err(|e| anyhow::anyhow!("render: {e}"))?;
         let design_json = crate::eval::read_design_json(&design_dir)?;
         let facts: DesignFacts = crate::eval::design_facts(&design_json);
-        let ev = evaluate(&render_dir, &mesh_path, &job.pair.front, &job.pair.mirror, &config.targets, Some(facts.clone()))?;
+        let ev = evaluate(
+            &render_dir,
+            &mesh_path,
+            &job.pair.front,
+            &job.pair.mirror,
+            &config.targets,
+            Some(facts.clone()),
+        )?;
         record.ss = ev.ss;
         record.cs = ev.cs;
         record.nl = ev.nl;
         record.sl = ev.sl;
         record.design_ss = facts.design_ss;
-        record.design_cs = if summary.mesh.as_ref().is_some() && ev.cs.is_some() { facts.design_cs } else { None };
+        record.design_cs = if summary.mesh.as_ref().is_some() && ev.cs.is_some() {
+            facts.design_cs
+        } else {
+            None
+        };
         record.time_s = summary.timings.total;
         record.peak_rss_bytes = summary.peak_rss_bytes;
         crate::write_json_atomic(&render_dir.join("metrics.json"), &ev)?;
@@ -187,13 +226,17 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
 pub fn run_bench(opts: &BenchOptions) -> Result<BenchSummary> {
     let suite = Suite::load(&opts.suite)?;
     let scene_path = suite.resolve(&suite.scene);
-    let scene = Scene::load(&scene_path).with_context(|| format!("suite {}", opts.suite.display()))?;
+    let scene =
+        Scene::load(&scene_path).with_context(|| format!("suite {}", opts.suite.display()))?;
     run_suite(&suite, &scene, opts)
 }
 
 /// Runs a suite already in memory with its scene (the demo builds one).
 pub fn run_suite(suite: &Suite, scene: &Scene, opts: &BenchOptions) -> Result<BenchSummary> {
-    let scene_path = scene.source.clone().unwrap_or_else(|| PathBuf::from("<built-in scene>"));
+    let scene_path = scene
+        .source
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("<built-in scene>"));
     std::fs::create_dir_all(&opts.out_dir)
         .with_context(|| format!("{}: cannot create the bench folder", opts.out_dir.display()))?;
     let results = results_path(&opts.out_dir, opts.shard);
@@ -248,7 +291,10 @@ pub fn run_suite(suite: &Suite, scene: &Scene, opts: &BenchOptions) -> Result<Be
         None
     };
     if opts.progress {
-        eprintln!("bench: {ran} run, {skipped} skipped, {failed} failed in {:.0} s", t0.elapsed().as_secs_f64());
+        eprintln!(
+            "bench: {ran} run, {skipped} skipped, {failed} failed in {:.0} s",
+            t0.elapsed().as_secs_f64()
+        );
     }
     Ok(BenchSummary {
         results,
@@ -281,7 +327,11 @@ pub fn merge_shards(out_dir: &Path) -> Result<(PathBuf, usize)> {
         })
         .collect();
     inputs.sort();
-    anyhow::ensure!(!inputs.is_empty(), "{}: no results-shard-*.jsonl to merge", out_dir.display());
+    anyhow::ensure!(
+        !inputs.is_empty(),
+        "{}: no results-shard-*.jsonl to merge",
+        out_dir.display()
+    );
     let out = out_dir.join("results.jsonl");
     if out.exists() {
         inputs.insert(0, out.clone());

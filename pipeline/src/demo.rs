@@ -71,11 +71,16 @@ pub fn default_scene() -> Result<Scene> {
 /// Runs the demo into `out_dir` (which must be empty or not exist, unless `overwrite`).
 pub fn run_demo(out_dir: &Path, config: &DemoConfig, progress: bool) -> Result<DemoOutput> {
     if out_dir.join("results.jsonl").exists() {
-        std::fs::remove_file(out_dir.join("results.jsonl"))
-            .with_context(|| format!("{}: cannot replace the previous demo's results", out_dir.display()))?;
+        std::fs::remove_file(out_dir.join("results.jsonl")).with_context(|| {
+            format!(
+                "{}: cannot replace the previous demo's results",
+                out_dir.display()
+            )
+        })?;
     }
     let targets = out_dir.join("targets");
-    std::fs::create_dir_all(&targets).with_context(|| format!("{}: cannot create", targets.display()))?;
+    std::fs::create_dir_all(&targets)
+        .with_context(|| format!("{}: cannot create", targets.display()))?;
     let front = targets.join("front_sun.png");
     let mirror = targets.join("mirror_star.png");
     for (path, img) in [
@@ -111,7 +116,11 @@ pub fn run_demo(out_dir: &Path, config: &DemoConfig, progress: bool) -> Result<D
         source: out_dir.join("demo-suite"),
     };
     let problems = suite.validate();
-    anyhow::ensure!(problems.is_empty(), "demo settings: {}", problems.join("; "));
+    anyhow::ensure!(
+        problems.is_empty(),
+        "demo settings: {}",
+        problems.join("; ")
+    );
     let summary = run_suite(
         &suite,
         &scene,
@@ -124,7 +133,10 @@ pub fn run_demo(out_dir: &Path, config: &DemoConfig, progress: bool) -> Result<D
         },
     )?;
     let records = crate::results_file::load(&summary.results)?;
-    let record = records.into_iter().next().context("the demo produced no result")?;
+    let record = records
+        .into_iter()
+        .next()
+        .context("the demo produced no result")?;
     if let Some(e) = &record.error {
         anyhow::bail!("the demo failed: {e}");
     }

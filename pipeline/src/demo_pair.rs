@@ -22,8 +22,12 @@ fn draw(size: u32, inside: impl Fn(f32, f32) -> Option<[f32; 3]>) -> RgbaImage {
             let mut hits = 0f32;
             for sy in 0..SUPERSAMPLE {
                 for sx in 0..SUPERSAMPLE {
-                    let x = ((px * SUPERSAMPLE + sx) as f32 + 0.5) / (size * SUPERSAMPLE) as f32 * 2.0 - 1.0;
-                    let y = 1.0 - ((py * SUPERSAMPLE + sy) as f32 + 0.5) / (size * SUPERSAMPLE) as f32 * 2.0;
+                    let x = ((px * SUPERSAMPLE + sx) as f32 + 0.5) / (size * SUPERSAMPLE) as f32
+                        * 2.0
+                        - 1.0;
+                    let y = 1.0
+                        - ((py * SUPERSAMPLE + sy) as f32 + 0.5) / (size * SUPERSAMPLE) as f32
+                            * 2.0;
                     if let Some(c) = inside(x, y) {
                         for i in 0..3 {
                             acc[i] += c[i];
@@ -34,7 +38,11 @@ fn draw(size: u32, inside: impl Fn(f32, f32) -> Option<[f32; 3]>) -> RgbaImage {
             }
             if hits > 0.0 {
                 let c = acc.map(|v| (v / hits * 255.0).round() as u8);
-                img.put_pixel(px, py, Rgba([c[0], c[1], c[2], (hits / n * 255.0).round() as u8]));
+                img.put_pixel(
+                    px,
+                    py,
+                    Rgba([c[0], c[1], c[2], (hits / n * 255.0).round() as u8]),
+                );
             }
         }
     }
@@ -92,7 +100,11 @@ mod tests {
         // Star: 10 triangles (centre, tip, notch) with area ½·R·r·sin(36°) each.
         let st = star(128);
         let expected = 10.0 * 0.5 * 0.85 * 0.38 * 36f32.to_radians().sin() / 4.0;
-        assert!((coverage(&st) - expected).abs() < 0.01, "{} vs {expected}", coverage(&st));
+        assert!(
+            (coverage(&st) - expected).abs() < 0.01,
+            "{} vs {expected}",
+            coverage(&st)
+        );
         // Colourful: the star's top is bluer than its bottom.
         let top = st.get_pixel(64, 12);
         let bottom = st.get_pixel(40, 100);

@@ -87,8 +87,12 @@ pub fn design_facts(json: &serde_json::Value) -> DesignFacts {
 /// Loads a design folder's design.json.
 pub fn read_design_json(design_dir: &Path) -> Result<serde_json::Value> {
     let path = design_dir.join("design.json");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("{}: cannot read (is this a `mia design` output folder?)", path.display()))?;
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "{}: cannot read (is this a `mia design` output folder?)",
+            path.display()
+        )
+    })?;
     serde_json::from_str(&text).with_context(|| format!("{}: not valid JSON", path.display()))
 }
 
@@ -103,10 +107,14 @@ struct RenderedView {
 
 fn rendered_views(renders_dir: &Path) -> Result<Vec<RenderedView>> {
     let path = renders_dir.join("render.json");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("{}: cannot read (is this a `mia render` output folder?)", path.display()))?;
-    let json: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not valid JSON", path.display()))?;
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "{}: cannot read (is this a `mia render` output folder?)",
+            path.display()
+        )
+    })?;
+    let json: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not valid JSON", path.display()))?;
     let angles: Vec<scenes::ViewerAngle> = serde_json::from_value(json["angles"].clone())
         .with_context(|| format!("{}: `angles` is missing or malformed", path.display()))?;
     let outputs = json["outputs"]
@@ -118,12 +126,18 @@ fn rendered_views(renders_dir: &Path) -> Result<Vec<RenderedView>> {
         if view != "direct" && view != "mirror" {
             continue;
         }
-        let angle = o["angle"].as_u64().context("render.json: output without `angle`")? as usize;
-        let a = angles
-            .iter()
-            .find(|a| a.index == angle)
-            .with_context(|| format!("{}: output for angle {angle}, which `angles` lacks", path.display()))?;
-        let exr = o["exr"].as_str().context("render.json: output without `exr`")?;
+        let angle = o["angle"]
+            .as_u64()
+            .context("render.json: output without `angle`")? as usize;
+        let a = angles.iter().find(|a| a.index == angle).with_context(|| {
+            format!(
+                "{}: output for angle {angle}, which `angles` lacks",
+                path.display()
+            )
+        })?;
+        let exr = o["exr"]
+            .as_str()
+            .context("render.json: output without `exr`")?;
         out.push(RenderedView {
             angle,
             view,
@@ -165,13 +179,29 @@ pub fn evaluate(
         let target_path = if v.view == "direct" { front } else { mirror };
         let key = (v.view.clone(), aovs.width, aovs.height);
         if !cache.contains_key(&key) {
-            let t = optimizer::load_target_with(target_path, aovs.width as u32, aovs.height as u32, targets)?;
+            let t = optimizer::load_target_with(
+                target_path,
+                aovs.width as u32,
+                aovs.height as u32,
+                targets,
+            )?;
             cache.insert(key.clone(), t);
         }
         let t = &cache[&key];
-        let tag = if v.view == "direct" { &aovs.tag_direct } else { &aovs.tag_mirror };
-        let s = metrics::view::evaluate_view(tag, &aovs.albedo, &t.mask, &t.color, aovs.width, aovs.height)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", v.exr.display()))?;
+        let tag = if v.view == "direct" {
+            &aovs.tag_direct
+        } else {
+            &aovs.tag_mirror
+        };
+        let s = metrics::view::evaluate_view(
+            tag,
+            &aovs.albedo,
+            &t.mask,
+            &t.color,
+            aovs.width,
+            aovs.height,
+        )
+        .map_err(|e| anyhow::anyhow!("{}: {e}", v.exr.display()))?;
         let mut m = s.to_view_metrics(v.angle, v.elevation_deg, v.azimuth_deg, &v.view);
         if mesh.colors.is_none() {
             m.cs = None;
@@ -228,9 +258,15 @@ pub fn evaluate_design(design_dir: &Path, renders_dir: &Path) -> Result<Evaluati
         json["inputs"][key]["path"]
             .as_str()
             .map(PathBuf::from)
-            .with_context(|| format!("{}: `inputs.{key}.path` is missing", design_dir.join("design.json").display()))
+            .with_context(|| {
+                format!(
+                    "{}: `inputs.{key}.path` is missing",
+                    design_dir.join("design.json").display()
+                )
+            })
     };
-    let targets: TargetConfig = serde_json::from_value(json["config"]["targets"].clone()).unwrap_or_default();
+    let targets: TargetConfig =
+        serde_json::from_value(json["config"]["targets"].clone()).unwrap_or_default();
     let mesh = design_dir.join("design.ply");
     evaluate(
         renders_dir,
@@ -247,7 +283,10 @@ impl Evaluation {
     pub fn table(&self) -> String {
         let mut s = String::new();
         let cs = |c: Option<f64>| c.map_or("–".to_string(), |c| format!("{c:.3}"));
-        s.push_str(&format!("{:<8} {:>6} {:>6} {:>6} {:>8}\n", "view", "SS ↑", "CS ↓", "NL ↓", "worst SS"));
+        s.push_str(&format!(
+            "{:<8} {:>6} {:>6} {:>6} {:>8}\n",
+            "view", "SS ↑", "CS ↓", "NL ↓", "worst SS"
+        ));
         for name in ["direct", "mirror"] {
             if let Some(v) = self.per_view.get(name) {
                 s.push_str(&format!(

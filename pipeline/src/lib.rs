@@ -7,6 +7,7 @@ pub mod bench;
 pub mod demo;
 pub mod demo_pair;
 pub mod eval;
+pub mod nightly;
 pub mod results_file;
 pub mod suite;
 pub mod verify;

@@ -5,7 +5,16 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The configs of the paper's tables, by label.
-pub const ALL_CONFIGS: [&str; 8] = ["Full", "-PAC", "-PWA", "-IVP", "-SCD", "SA", "SAR", "automia-dual"];
+pub const ALL_CONFIGS: [&str; 8] = [
+    "Full",
+    "-PAC",
+    "-PWA",
+    "-IVP",
+    "-SCD",
+    "SA",
+    "SAR",
+    "automia-dual",
+];
 
 fn default_angles() -> usize {
     3
@@ -123,11 +132,17 @@ impl Suite {
             p.push("`spp` must be at least 1".into());
         }
         if !(8..=4096).contains(&self.render_size) {
-            p.push(format!("`render_size` = {} must be within 8..=4096", self.render_size));
+            p.push(format!(
+                "`render_size` = {} must be within 8..=4096",
+                self.render_size
+            ));
         }
         for c in &self.configs {
             if !ALL_CONFIGS.contains(&c.as_str()) {
-                p.push(format!("unknown config `{c}` (known: {})", ALL_CONFIGS.join(", ")));
+                p.push(format!(
+                    "unknown config `{c}` (known: {})",
+                    ALL_CONFIGS.join(", ")
+                ));
             }
         }
         if self.configs.is_empty() {
@@ -182,7 +197,11 @@ pub fn jobs(pairs: &[PairSpec], configs: &[String], shard: Option<(usize, usize)
     });
     match shard {
         None => all.collect(),
-        Some((i, n)) => all.enumerate().filter(|(k, _)| k % n == i).map(|(_, j)| j).collect(),
+        Some((i, n)) => all
+            .enumerate()
+            .filter(|(k, _)| k % n == i)
+            .map(|(_, j)| j)
+            .collect(),
     }
 }
 
@@ -191,8 +210,14 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let (a, b) = s
         .split_once('/')
         .ok_or_else(|| format!("--shard `{s}`: expected i/n, for example 0/4"))?;
-    let i: usize = a.trim().parse().map_err(|_| format!("--shard `{s}`: `{a}` is not a number"))?;
-    let n: usize = b.trim().parse().map_err(|_| format!("--shard `{s}`: `{b}` is not a number"))?;
+    let i: usize = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("--shard `{s}`: `{a}` is not a number"))?;
+    let n: usize = b
+        .trim()
+        .parse()
+        .map_err(|_| format!("--shard `{s}`: `{b}` is not a number"))?;
     if n == 0 || i >= n {
         return Err(format!("--shard `{s}`: need 0 ≤ i < n"));
     }
@@ -219,12 +244,18 @@ mod tests {
         let configs = default_configs();
         let all = jobs(&pairs(5), &configs, None);
         assert_eq!(all.len(), 40);
-        let mut union: Vec<_> = (0..3).flat_map(|i| jobs(&pairs(5), &configs, Some((i, 3)))).map(|j| j.key()).collect();
+        let mut union: Vec<_> = (0..3)
+            .flat_map(|i| jobs(&pairs(5), &configs, Some((i, 3))))
+            .map(|j| j.key())
+            .collect();
         union.sort();
         let mut keys: Vec<_> = all.iter().map(|j| j.key()).collect();
         keys.sort();
         assert_eq!(union, keys);
-        assert_eq!(jobs(&pairs(5), &configs, Some((1, 3))), jobs(&pairs(5), &configs, Some((1, 3))));
+        assert_eq!(
+            jobs(&pairs(5), &configs, Some((1, 3))),
+            jobs(&pairs(5), &configs, Some((1, 3)))
+        );
     }
 
     #[test]

@@ -67,7 +67,12 @@ pub struct VerifyReport {
 }
 
 /// Renders `mesh_path` and judges it.
-pub fn verify(mesh_path: &Path, front: &Path, mirror: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
+pub fn verify(
+    mesh_path: &Path,
+    front: &Path,
+    mirror: &Path,
+    opts: &VerifyOptions,
+) -> Result<VerifyReport> {
     let scene = &opts.scene;
     let mesh = scenes::mesh_io::read_mesh(mesh_path)?;
     let angles = sample_angles(&scene.viewer, opts.angles, opts.seed);
@@ -97,7 +102,14 @@ pub fn verify(mesh_path: &Path, front: &Path, mirror: &Path, opts: &VerifyOption
     } else {
         mesh_path.to_path_buf()
     };
-    let evaluation = evaluate(&render_dir, &eval_mesh, front, mirror, &Default::default(), None)?;
+    let evaluation = evaluate(
+        &render_dir,
+        &eval_mesh,
+        front,
+        mirror,
+        &Default::default(),
+        None,
+    )?;
     let checks = check_scene(scene, &angles);
     // The lowest sampled elevation from which the reflection is unobstructed and inside the
     // mirror, to say where the illusion starts to hold.
@@ -118,7 +130,11 @@ pub fn verify(mesh_path: &Path, front: &Path, mirror: &Path, opts: &VerifyOption
             "poor"
         };
         let mut reasons: Vec<String> = Vec::new();
-        if let Some(c) = checks.angles.iter().find(|c| c.angle.index == m.angle_index) {
+        if let Some(c) = checks
+            .angles
+            .iter()
+            .find(|c| c.angle.index == m.angle_index)
+        {
             if m.view == "mirror" && c.occluded_fraction > 0.0 {
                 let below = if clear_from.is_finite() {
                     format!(" below {clear_from:.0}°")
@@ -139,11 +155,17 @@ pub fn verify(mesh_path: &Path, front: &Path, mirror: &Path, opts: &VerifyOption
             }
         }
         if m.nl > v.noisy_nl {
-            reasons.push(format!("stray geometry: {:.0}% of the silhouette lies off the target (NL {:.2})", 100.0 * m.nl, m.nl));
+            reasons.push(format!(
+                "stray geometry: {:.0}% of the silhouette lies off the target (NL {:.2})",
+                100.0 * m.nl,
+                m.nl
+            ));
         }
         if let Some(cs) = m.cs {
             if cs > v.wrong_cs {
-                reasons.push(format!("colours differ from the target by {cs:.2} on average"));
+                reasons.push(format!(
+                    "colours differ from the target by {cs:.2} on average"
+                ));
             }
         }
         if grade != "good" && reasons.is_empty() {

@@ -1,0 +1,387 @@
+//! The end-to-end commands: bench (quick suite, resume, shards and merge), eval, verify, demo
+//! and nightly, run as a user runs them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn mia(args: &[&str]) -> Output {
+    let o = Command::new(env!("CARGO_BIN_EXE_mia"))
+        .current_dir(root())
+        .args(args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    o
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "exit {:?}\nstdout: {}\nstderr: {}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+/// A two-pair, two-config suite on a 16³ grid: seconds, for the mechanics tests.
+fn tiny_suite(dir: &Path) -> PathBuf {
+    let t = dir.join("targets");
+    std::fs::create_dir_all(&t).unwrap();
+    pipeline::demo_pair::sun(64)
+        .save(t.join("sun.png"))
+        .unwrap();
+    pipeline::demo_pair::star(64)
+        .save(t.join("star.png"))
+        .unwrap();
+    let suite = dir.join("tiny.toml");
+    std::fs::write(
+        &suite,
+        format!(
+            "scene = \"{}\"\ngrid = 16\niters = 60\nangles = 2\nspp = 4\nrender_size = 32\nhero = false\n\
+             configs = [\"Full\", \"SA\"]\n\n[[pairs]]\nid = \"sun-star\"\ncategory = \"shape\"\nfront = \"targets/sun.png\"\nmirror = \"targets/star.png\"\n\n\
+             [[pairs]]\nid = \"star-sun\"\ncategory = \"shape\"\nfront = \"targets/star.png\"\nmirror = \"targets/sun.png\"\n",
+            root().join("scenes/desk_mirror.toml").display()
+        ),
+    )
+    .unwrap();
+    suite
+}
+
+fn records(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn quick_suite_gives_complete_well_formed_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("quick");
+    ok(&mia(&[
+        "--quiet",
+        "bench",
+        "--suite",
+        "scenes/suites/quick.toml",
+        "--out",
+        p(&out),
+    ]));
+    let recs = records(&out.join("results.jsonl"));
+    assert_eq!(recs.len(), 5 * 8, "5 pairs × 8 configs");
+    for r in &recs {
+        assert!(
+            r["error"].is_null(),
+            "{} / {}: {}",
+            r["pair_id"],
+            r["config"],
+            r["error"]
+        );
+        let ss = r["ss"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&ss));
+        assert_eq!(
+            r["views"].as_array().unwrap().len(),
+            2 * 2,
+            "2 angles × 2 views"
+        );
+    }
+    let tables: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("tables.json")).unwrap()).unwrap();
+    assert_eq!(tables["pairs"], 5);
+    assert_eq!(tables["failed"], 0);
+    let configs = |k: &str| -> Vec<String> {
+        tables[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["config"].as_str().unwrap().to_string())
+            .collect()
+    };
+    for c in ["SA", "SAR", "Full"] {
+        assert!(
+            configs("main").contains(&c.to_string()),
+            "main table lacks {c}"
+        );
+    }
+    for c in ["Full", "-PAC", "-PWA", "-IVP", "-SCD"] {
+        assert!(
+            configs("ablation").contains(&c.to_string()),
+            "ablation lacks {c}"
+        );
+    }
+    for row in tables["main"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(tables["ablation"].as_array().unwrap())
+    {
+        assert_eq!(row["n"], 5, "{row}");
+        for m in ["ss", "nl", "sl"] {
+            let v = &row[m];
+            assert!(
+                v["mean"].as_f64().unwrap().is_finite() && v["ci95"].as_f64().unwrap() >= 0.0,
+                "{row}"
+            );
+        }
+    }
+    let md = std::fs::read_to_string(out.join("tables.md")).unwrap();
+    for needle in ["SL ↑", "NL ↓", "SS ↑", "CS ↓", "0.931", "PAC", "SCD", "±"] {
+        assert!(md.contains(needle), "tables.md lacks {needle}:\n{md}");
+    }
+    // The full method beats plain silhouette optimisation on shape here too.
+    let mean_ss = |c: &str| {
+        let v: Vec<f64> = recs
+            .iter()
+            .filter(|r| r["config"] == c)
+            .map(|r| r["ss"].as_f64().unwrap())
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    assert!(mean_ss("Full") > 0.6, "Full SS {}", mean_ss("Full"));
+}
+
+#[test]
+fn resume_skips_finished_jobs_and_shards_merge_to_the_same_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = tiny_suite(dir.path());
+    let full = dir.path().join("full");
+    ok(&mia(&[
+        "--quiet",
+        "bench",
+        "--suite",
+        p(&suite),
+        "--out",
+        p(&full),
+    ]));
+    let all = records(&full.join("results.jsonl"));
+    assert_eq!(all.len(), 4);
+    // A second run without --resume refuses to overwrite; with it, nothing is redone.
+    let again = mia(&["--quiet", "bench", "--suite", p(&suite), "--out", p(&full)]);
+    assert_eq!(again.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    let resumed = ok(&mia(&[
+        "bench",
+        "--suite",
+        p(&suite),
+        "--out",
+        p(&full),
+        "--resume",
+    ]));
+    assert!(resumed.contains("0 jobs run, 4 skipped"), "{resumed}");
+    assert_eq!(records(&full.join("results.jsonl")).len(), 4);
+
+    let sharded = dir.path().join("sharded");
+    for s in ["0/2", "1/2"] {
+        ok(&mia(&[
+            "--quiet",
+            "bench",
+            "--suite",
+            p(&suite),
+            "--out",
+            p(&sharded),
+            "--shard",
+            s,
+        ]));
+    }
+    ok(&mia(&["--quiet", "bench", "merge", p(&sharded)]));
+    let merged = records(&sharded.join("results.jsonl"));
+    let key = |r: &serde_json::Value| {
+        (
+            r["pair_id"].to_string(),
+            r["config"].to_string(),
+            r["ss"].to_string(),
+        )
+    };
+    let mut a: Vec<_> = all.iter().map(key).collect();
+    let mut b: Vec<_> = merged.iter().map(key).collect();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b, "shards + merge must give the records of one run");
+    assert!(sharded.join("tables.md").exists());
+    let bad = mia(&[
+        "bench",
+        "--suite",
+        p(&suite),
+        "--out",
+        p(&sharded),
+        "--shard",
+        "2/2",
+    ]);
+    assert_eq!(bad.status.code(), Some(1));
+}
+
+#[test]
+fn eval_and_verify_measure_a_design() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = tiny_suite(dir.path());
+    let t = dir.path().join("targets");
+    let design = dir.path().join("design");
+    ok(&mia(&[
+        "--quiet",
+        "design",
+        "--grid",
+        "24",
+        "--iters",
+        "150",
+        "--front",
+        p(&t.join("sun.png")),
+        "--mirror",
+        p(&t.join("star.png")),
+        "--out",
+        p(&design),
+    ]));
+    let renders = dir.path().join("renders");
+    ok(&mia(&[
+        "--quiet",
+        "render",
+        p(&design.join("design.ply")),
+        "--out",
+        p(&renders),
+        "--angles",
+        "2",
+        "--spp",
+        "4",
+        "--size",
+        "48",
+        "--views",
+        "direct,mirror",
+    ]));
+    let table = ok(&mia(&[
+        "eval",
+        "--design",
+        p(&design),
+        "--renders",
+        p(&renders),
+    ]));
+    assert!(
+        table.contains("SS ↑") && table.contains("printability"),
+        "{table}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(renders.join("metrics.json")).unwrap())
+            .unwrap();
+    assert_eq!(m["views"].as_array().unwrap().len(), 4);
+    assert!(m["design"]["design_ss"].as_f64().unwrap() > 0.5);
+    assert!(m["printability"]["watertight"].as_bool().unwrap());
+    // eval on a folder that is not a design says so.
+    let bad = mia(&["eval", "--design", p(dir.path()), "--renders", p(&renders)]);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("design.json"));
+
+    // verify: the design passes against its own targets, and fails against swapped ones with
+    // a verdict that names the view and angle.
+    let v = dir.path().join("verify");
+    let out = ok(&mia(&[
+        "verify",
+        p(&design.join("design.ply")),
+        "--front",
+        p(&t.join("sun.png")),
+        "--mirror",
+        p(&t.join("star.png")),
+        "--angles",
+        "2",
+        "--spp",
+        "4",
+        "--size",
+        "48",
+        "--min-ss",
+        "0.5",
+        "--out",
+        p(&v),
+    ]));
+    assert!(
+        out.contains("mirror view: SS") && out.contains("Θ ="),
+        "{out}"
+    );
+    assert!(out.contains("verdict: PASS"), "{out}");
+    let swapped = mia(&[
+        "verify",
+        p(&design.join("design.ply")),
+        "--front",
+        p(&t.join("star.png")),
+        "--mirror",
+        p(&t.join("sun.png")),
+        "--angles",
+        "2",
+        "--spp",
+        "4",
+        "--size",
+        "48",
+        "--min-ss",
+        "0.9",
+        "--out",
+        p(&dir.path().join("v2")),
+    ]);
+    assert_eq!(swapped.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&swapped.stdout).contains("verdict: FAIL"));
+    let _ = suite;
+}
+
+#[test]
+fn demo_runs_the_whole_pipeline_and_reports() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo");
+    let text = ok(&mia(&["demo", "--out", p(&out), "--grid", "24"]));
+    for needle in ["report:", "design:", "SS ", "watertight"] {
+        assert!(text.contains(needle), "{text}");
+    }
+    assert!(out.join("report/index.html").exists());
+    assert!(out.join("designs/sun-star/full/design.ply").exists());
+    assert!(out.join("renders/sun-star/full/angle00_hero.png").exists());
+}
+
+#[test]
+fn nightly_appends_history_and_flags_a_planted_regression() {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = tiny_suite(dir.path());
+    let history = dir.path().join("history.jsonl");
+    let night = |name: &str| {
+        mia(&[
+            "--quiet",
+            "nightly",
+            "--suite",
+            p(&suite),
+            "--history",
+            p(&history),
+            "--out",
+            p(&dir.path().join(name)),
+        ])
+    };
+    ok(&night("n1"));
+    ok(&night("n2"));
+    let lines = std::fs::read_to_string(&history).unwrap();
+    assert_eq!(lines.lines().count(), 2, "{lines}");
+    // Plant a much better past night: tonight's identical run now looks like a regression.
+    let mut last: serde_json::Value = serde_json::from_str(lines.lines().last().unwrap()).unwrap();
+    for (_, stats) in last["configs"].as_object_mut().unwrap() {
+        if let Some(ss) = stats.get_mut("ss").filter(|v| v.is_object()) {
+            ss["mean"] = serde_json::json!(0.999);
+            ss["ci95"] = serde_json::json!(0.0);
+        }
+    }
+    std::fs::write(
+        &history,
+        format!("{lines}{}\n", serde_json::to_string(&last).unwrap()),
+    )
+    .unwrap();
+    let flagged = night("n3");
+    let err = String::from_utf8_lossy(&flagged.stderr);
+    assert_eq!(flagged.status.code(), Some(1), "{err}");
+    assert!(err.contains("regress"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&history).unwrap().lines().count(),
+        4,
+        "history keeps every line"
+    );
+}
