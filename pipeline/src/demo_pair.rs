@@ -70,7 +70,8 @@ pub fn star(size: u32) -> RgbaImage {
     draw(size, move |x, y| {
         let angle = y.atan2(x) - std::f32::consts::FRAC_PI_2;
         let sector = std::f32::consts::TAU / 5.0;
-        let a = angle.rem_euclid(sector) - sector / 2.0;
+        // Angle from the nearest tip (tips at 90° + k·72°), in [−36°, 36°].
+        let a = (angle + sector / 2.0).rem_euclid(sector) - sector / 2.0;
         // Distance to the star's edge along this direction: between the tip (outer) and the
         // notch (inner), the edge is a straight line; intersect the ray with it.
         let tip = glam::Vec2::new(outer, 0.0);
@@ -106,8 +107,8 @@ mod tests {
             coverage(&st)
         );
         // Colourful: the star's top is bluer than its bottom.
-        let top = st.get_pixel(64, 12);
-        let bottom = st.get_pixel(40, 100);
+        let top = st.get_pixel(64, 26);
+        let bottom = st.get_pixel(45, 90);
         assert!(top[3] > 0 && bottom[3] > 0);
         assert!(top[2] as i32 - top[0] as i32 > bottom[2] as i32 - bottom[0] as i32);
     }
