@@ -79,6 +79,32 @@ fn gradient_box(center: Vec3, half: f32) -> TriangleMesh {
 /// how the last segments are cut that is still open (see `depth_eight_truncation`).
 const DEPTH: &str = "16";
 
+/// A small design of the built-in pair, made by the optimizer at 24³, in `dir/design`.
+fn small_design(dir: &Path) -> PathBuf {
+    let targets = dir.join("t");
+    std::fs::create_dir_all(&targets).unwrap();
+    pipeline::demo_pair::sun(96)
+        .save(targets.join("a.png"))
+        .unwrap();
+    pipeline::demo_pair::star(96)
+        .save(targets.join("b.png"))
+        .unwrap();
+    let design = dir.join("design");
+    let o = mia()
+        .args([
+            "--quiet", "design", "--grid", "24", "--iters", "150", "--front",
+        ])
+        .arg(targets.join("a.png"))
+        .arg("--mirror")
+        .arg(targets.join("b.png"))
+        .arg("--out")
+        .arg(&design)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    design
+}
+
 fn compare(scene: &Path, mesh: Option<&Path>, views: &str, out: &Path, spp: u32) -> (bool, String) {
     compare_at(scene, mesh, views, out, spp, DEPTH, 96, 8)
 }
@@ -151,29 +177,8 @@ fn gradient_box_agrees_with_mitsuba_in_every_view() {
 #[test]
 fn designed_mesh_hero_view_agrees_with_mitsuba() {
     require_mitsuba();
-    // A small design of the built-in pair, made by the optimizer at 24³.
     let dir = tempfile::tempdir().unwrap();
-    let targets = dir.path().join("t");
-    std::fs::create_dir_all(&targets).unwrap();
-    pipeline::demo_pair::sun(96)
-        .save(targets.join("a.png"))
-        .unwrap();
-    pipeline::demo_pair::star(96)
-        .save(targets.join("b.png"))
-        .unwrap();
-    let design = dir.path().join("design");
-    let o = mia()
-        .args([
-            "--quiet", "design", "--grid", "24", "--iters", "150", "--front",
-        ])
-        .arg(targets.join("a.png"))
-        .arg("--mirror")
-        .arg(targets.join("b.png"))
-        .arg("--out")
-        .arg(&design)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let design = small_design(dir.path());
     // The hero view only: the direct and mirror views of a designed mesh do not yet pass the
     // strict tile test (see `designed_mirror_view_at_8x8_tiles`).
     let (ok, text) = compare(
@@ -292,27 +297,7 @@ fn a_broken_mirror_reflectance_is_caught() {
 fn designed_mirror_view_at_8x8_tiles() {
     require_mitsuba();
     let dir = tempfile::tempdir().unwrap();
-    let targets = dir.path().join("t");
-    std::fs::create_dir_all(&targets).unwrap();
-    pipeline::demo_pair::sun(96)
-        .save(targets.join("a.png"))
-        .unwrap();
-    pipeline::demo_pair::star(96)
-        .save(targets.join("b.png"))
-        .unwrap();
-    let design = dir.path().join("design");
-    let o = mia()
-        .args([
-            "--quiet", "design", "--grid", "24", "--iters", "150", "--front",
-        ])
-        .arg(targets.join("a.png"))
-        .arg("--mirror")
-        .arg(targets.join("b.png"))
-        .arg("--out")
-        .arg(&design)
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+    let design = small_design(dir.path());
     let (ok, text) = compare_at(
         &root().join("scenes/desk_mirror.toml"),
         Some(&design.join("design.ply")),

@@ -281,48 +281,38 @@ fn eval_and_verify_measure_a_design() {
 
     // verify: the design passes against its own targets, and fails against swapped ones with
     // a verdict that names the view and angle.
-    let v = dir.path().join("verify");
-    let out = ok(&mia(&[
-        "verify",
-        p(&design.join("design.ply")),
-        "--front",
-        p(&t.join("sun.png")),
-        "--mirror",
-        p(&t.join("star.png")),
-        "--angles",
-        "2",
-        "--spp",
-        "4",
-        "--size",
-        "48",
-        "--min-ss",
+    let verify = |front: &str, mirror: &str, min_ss: &str, out: &Path| {
+        mia(&[
+            "verify",
+            p(&design.join("design.ply")),
+            "--front",
+            p(&t.join(front)),
+            "--mirror",
+            p(&t.join(mirror)),
+            "--angles",
+            "2",
+            "--spp",
+            "4",
+            "--size",
+            "48",
+            "--min-ss",
+            min_ss,
+            "--out",
+            p(out),
+        ])
+    };
+    let out = ok(&verify(
+        "sun.png",
+        "star.png",
         "0.5",
-        "--out",
-        p(&v),
-    ]));
+        &dir.path().join("verify"),
+    ));
     assert!(
         out.contains("mirror view: SS") && out.contains("Θ ="),
         "{out}"
     );
     assert!(out.contains("verdict: PASS"), "{out}");
-    let swapped = mia(&[
-        "verify",
-        p(&design.join("design.ply")),
-        "--front",
-        p(&t.join("star.png")),
-        "--mirror",
-        p(&t.join("sun.png")),
-        "--angles",
-        "2",
-        "--spp",
-        "4",
-        "--size",
-        "48",
-        "--min-ss",
-        "0.9",
-        "--out",
-        p(&dir.path().join("v2")),
-    ]);
+    let swapped = verify("star.png", "sun.png", "0.9", &dir.path().join("v2"));
     assert_eq!(swapped.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&swapped.stdout).contains("verdict: FAIL"));
     let _ = suite;

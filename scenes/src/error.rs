@@ -15,7 +15,7 @@ pub struct FieldProblem {
 
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    #[error("{path}: cannot read scene file: {source}")]
+    #[error("{path}: cannot read scene file")]
     Io {
         path: PathBuf,
         #[source]

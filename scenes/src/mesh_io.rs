@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 /// Why a mesh file could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
-    #[error("{path}: cannot read mesh file: {source}")]
+    #[error("{path}: cannot read mesh file")]
     Io {
         path: PathBuf,
         #[source]
