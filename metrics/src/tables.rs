@@ -260,16 +260,26 @@ pub fn read_results_jsonl(path: &Path) -> Result<Vec<BenchRecord>, MetricsError>
         path: path.to_path_buf(),
         message: format!("cannot read: {e}"),
     })?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| {
-            serde_json::from_str(l).map_err(|e| MetricsError::File {
-                path: path.to_path_buf(),
-                message: format!("line {}: not a bench record: {e}", i + 1),
-            })
-        })
-        .collect()
+    let lines: Vec<&str> = text.lines().collect();
+    let mut records = Vec::with_capacity(lines.len());
+    for (i, line) in lines.iter().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        match serde_json::from_str(line) {
+            Ok(r) => records.push(r),
+            // A last line without its newline was torn by a killed run: the bench appends
+            // whole lines, so it is skipped rather than failing the whole file.
+            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {}
+            Err(e) => {
+                return Err(MetricsError::File {
+                    path: path.to_path_buf(),
+                    message: format!("line {}: not a bench record: {e}", i + 1),
+                })
+            }
+        }
+    }
+    Ok(records)
 }
 
 fn fmt_metric(m: Option<MeanCi>, paper: Option<f64>) -> String {
@@ -557,5 +567,8 @@ mod tests {
             err.contains("results.jsonl") && err.contains("line 2"),
             "{err}"
         );
+        // A torn last line (no newline) from a killed run is skipped.
+        std::fs::write(&path, format!("{good}\n{}", &good[..good.len() / 2])).unwrap();
+        assert_eq!(read_results_jsonl(&path).unwrap().len(), 1);
     }
 }

@@ -6,27 +6,13 @@ use std::collections::HashSet;
 use std::io::Write;
 use std::path::Path;
 
-/// Reads every complete record. A torn last line (the run was killed while writing it) is
-/// ignored; any other malformed line is an error naming the file and line.
+/// Reads every complete record (a missing file has none); see
+/// [`metrics::tables::read_results_jsonl`] for torn last lines and malformed ones.
 pub fn load(path: &Path) -> anyhow::Result<Vec<BenchRecord>> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
-        Err(e) => anyhow::bail!("{}: cannot read: {e}", path.display()),
-    };
-    let lines: Vec<&str> = text.lines().collect();
-    let mut out = Vec::with_capacity(lines.len());
-    for (i, line) in lines.iter().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        match serde_json::from_str::<BenchRecord>(line) {
-            Ok(r) => out.push(r),
-            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {}
-            Err(e) => anyhow::bail!("{}:{}: not a bench record: {e}", path.display(), i + 1),
-        }
+    if !path.exists() {
+        return Ok(Vec::new());
     }
-    Ok(out)
+    Ok(metrics::tables::read_results_jsonl(path)?)
 }
 
 /// Keys (pair id, config) of the records that finished without error.
