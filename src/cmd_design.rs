@@ -51,6 +51,10 @@ pub struct DesignArgs {
     /// Turn off staged shape/colour decoupling (one joint stage).
     #[arg(long)]
     pub no_scd: bool,
+    /// Decimate the mesh to this share of its triangles, in (0, 1] (default 1: none); the
+    /// surface moves by at most `mesh.decimate_max_error` voxels (0.5).
+    #[arg(long, value_name = "KEEP")]
+    pub decimate: Option<f32>,
     /// Projection of the design views: perspective or orthographic (default: the scene's).
     #[arg(long, value_name = "P")]
     pub projection: Option<String>,
@@ -100,6 +104,9 @@ pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
         cfg.method = Method::parse(m).with_context(|| {
             format!("--method `{m}`: expected automia, automia-dual, sar or sa")
         })?;
+    }
+    if let Some(k) = args.decimate {
+        cfg.mesh.decimate = k;
     }
     if let Some(p) = &args.projection {
         cfg.projection = Some(match p.as_str() {

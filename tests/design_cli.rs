@@ -58,7 +58,16 @@ fn design_writes_every_output_and_resumes() {
         .arg(&out)
         .arg("--config")
         .arg(&cfg)
-        .args(["--grid", "16", "--iters", "60", "--seed", "5"])
+        .args([
+            "--grid",
+            "16",
+            "--iters",
+            "60",
+            "--seed",
+            "5",
+            "--decimate",
+            "0.5",
+        ])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -80,6 +89,14 @@ fn design_writes_every_output_and_resumes() {
     assert_eq!(j["grid"], 16);
     assert_eq!(j["seed"], 5);
     assert_eq!(j["mesh"]["watertight"], true);
+    // Decimated to about half, still closed (the full mesh would be written with a warning).
+    let d = &j["mesh"]["decimation"];
+    let (before, after) = (
+        d["triangles_before"].as_u64().unwrap(),
+        d["triangles_after"].as_u64().unwrap(),
+    );
+    assert!(after < before && after as f64 >= 0.4 * before as f64, "{d}");
+    assert_eq!(j["mesh"]["triangles"].as_u64().unwrap(), after);
 }
 
 #[test]
@@ -95,6 +112,7 @@ fn bad_input_exits_1_with_a_clear_message() {
         ),
         (vec!["--grid".into(), "8".into()], "16–512"),
         (vec!["--method".into(), "magic".into()], "--method `magic`"),
+        (vec!["--decimate".into(), "0".into()], "mesh.decimate"),
         (
             vec!["--projection".into(), "fisheye".into()],
             "--projection `fisheye`",

@@ -555,6 +555,13 @@ pub struct MeshConfig {
     /// Colours are sampled this many voxels inside along the normal (0.75), so thin-surface
     /// colours come from the outer solid voxels.
     pub colour_inset: f32,
+    /// Share of the triangles to keep by decimation, in (0, 1] (1: no decimation).
+    pub decimate: f32,
+    /// Largest surface deviation decimation may cause, in voxels (0.5).
+    pub decimate_max_error: f32,
+    /// Weight of a full-scale sRGB colour change against one voxel of deviation (1), so
+    /// colour edges survive decimation.
+    pub decimate_colour_weight: f32,
 }
 
 impl Default for MeshConfig {
@@ -565,6 +572,9 @@ impl Default for MeshConfig {
             taubin_lambda: 0.5,
             taubin_mu: -0.53,
             colour_inset: 0.75,
+            decimate: 1.0,
+            decimate_max_error: 0.5,
+            decimate_colour_weight: 1.0,
         }
     }
 }
@@ -718,6 +728,12 @@ impl DesignConfig {
             ("mesh.taubin_lambda", self.mesh.taubin_lambda),
             ("mesh.taubin_mu", self.mesh.taubin_mu),
             ("mesh.colour_inset", self.mesh.colour_inset),
+            ("mesh.decimate", self.mesh.decimate),
+            ("mesh.decimate_max_error", self.mesh.decimate_max_error),
+            (
+                "mesh.decimate_colour_weight",
+                self.mesh.decimate_colour_weight,
+            ),
         ];
         for c in self.field.init_colour {
             floats.push(("field.init_colour", c));
@@ -746,6 +762,18 @@ impl DesignConfig {
         unit("targets.max_foreground", self.targets.max_foreground)?;
         unit("mesh.iso", self.mesh.iso)?;
         unit("render.angle_spread", self.render.angle_spread)?;
+        if !(self.mesh.decimate > 0.0 && self.mesh.decimate <= 1.0) {
+            return Err(format!(
+                "mesh.decimate: {} must lie in (0, 1] (the share of triangles to keep)",
+                self.mesh.decimate
+            ));
+        }
+        if self.mesh.decimate_max_error < 0.0 || self.mesh.decimate_colour_weight < 0.0 {
+            return Err(
+                "mesh.decimate_max_error and mesh.decimate_colour_weight must not be negative"
+                    .into(),
+            );
+        }
         unit("ivp.occupied", self.ivp.occupied)?;
         unit("pac.final_threshold", self.pac.final_threshold)?;
         if self.field.design_fraction <= 0.0 {

@@ -5,6 +5,7 @@ use crate::bake::bake_colours;
 use crate::baselines::{projection_colours, visual_hull};
 use crate::checkpoint::{self, CheckpointHeader};
 use crate::config::{DesignConfig, Method};
+use crate::decimate::{decimate, DecimateSettings};
 use crate::error::DesignError;
 use crate::field::{BlockGrid, DesignField};
 use crate::grid::GridGeometry;
@@ -187,6 +188,10 @@ pub fn run_design_resumable(
                 }
                 let mut theirs = header.config.clone();
                 theirs.output = cfg.output.clone();
+                // Decimation happens after the optimisation, so a resume may change it.
+                theirs.mesh.decimate = cfg.mesh.decimate;
+                theirs.mesh.decimate_max_error = cfg.mesh.decimate_max_error;
+                theirs.mesh.decimate_colour_weight = cfg.mesh.decimate_colour_weight;
                 if theirs != cfg {
                     return Err(DesignError::Resume {
                         path,
@@ -311,7 +316,33 @@ pub fn run_design_resumable(
     );
     bake_colours(&mut mesh, &geom, &occupancy, &colour, cfg.mesh.colour_inset);
     mesh.validate().map_err(DesignError::Mesh)?;
-    let stats = mesh_stats(&mesh);
+    let mut stats = mesh_stats(&mesh);
+    let mut decimation = None;
+    if cfg.mesh.decimate < 1.0 {
+        let full = mesh.clone();
+        let report = decimate(
+            &mut mesh,
+            &DecimateSettings {
+                keep: cfg.mesh.decimate,
+                max_error: cfg.mesh.decimate_max_error * geom.voxel,
+                colour_weight: cfg.mesh.decimate_colour_weight * geom.voxel,
+            },
+        );
+        let after = mesh_stats(&mesh);
+        let kept_shape = after.watertight == stats.watertight
+            && after.oriented == stats.oriented
+            && after.components <= stats.components;
+        if kept_shape && mesh.validate().is_ok() {
+            stats = after;
+            decimation = Some(report);
+        } else {
+            warnings.push(format!(
+                "decimation to {} of {} triangles broke the surface (watertight {}, oriented {}, {} components); the full mesh is written",
+                report.triangles_after, report.triangles_before, after.watertight, after.oriented, after.components
+            ));
+            mesh = full;
+        }
+    }
     if stats.components > 1 {
         warnings.push(format!(
             "the mesh has {} connected components",
@@ -429,6 +460,12 @@ pub fn run_design_resumable(
             "watertight": stats.watertight,
             "oriented": stats.oriented,
             "volume_cm3": stats.volume_cm3,
+            "decimation": decimation.map(|d| serde_json::json!({
+                "keep": cfg.mesh.decimate,
+                "triangles_before": d.triangles_before,
+                "triangles_after": d.triangles_after,
+                "max_deviation_m": d.error,
+            })),
         },
         "grid_files": {
             "density.npy": "occupancy sigmoid(t1·logit − b) in [0, 1] at voxel centres, shape (N, N, N) indexed [z][y][x]; the mesh is its iso-surface at mesh.iso",

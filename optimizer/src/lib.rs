@@ -20,6 +20,7 @@ pub mod baselines;
 pub mod checkpoint;
 pub mod components;
 pub mod config;
+pub mod decimate;
 pub mod demo;
 pub mod design;
 pub mod distance;
