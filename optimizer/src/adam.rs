@@ -91,15 +91,32 @@ impl Adam {
             .for_each(|(row, ((p, (m, v)), g))| {
                 let (y, z) = (row % n, row / n);
                 for &(x0, x1) in live.runs(y, z) {
-                    for x in x0 as usize..x1 as usize {
-                        if frozen.is_some_and(|f| f[row * n + x]) {
-                            continue;
+                    let (s, e) = (x0 as usize * width, x1 as usize * width);
+                    let (p, m, v, g) = (&mut p[s..e], &mut m[s..e], &mut v[s..e], &g[s..e]);
+                    // Branch-free bodies (a frozen entry keeps its old values by selection),
+                    // so the compiler vectorises them.
+                    let update = |p: f32, m: f32, v: f32, g: f32| {
+                        let m = b1 * m + (1.0 - b1) * g;
+                        let v = b2 * v + (1.0 - b2) * g * g;
+                        let step = lr * (m / c1) / ((v / c2).sqrt() + eps);
+                        ((p - step).clamp(bounds.0, bounds.1), m, v)
+                    };
+                    match frozen {
+                        Some(f) => {
+                            assert_eq!(width, 1, "frozen entries are per voxel");
+                            let f = &f[row * n + s..row * n + e];
+                            for k in 0..p.len() {
+                                let (np, nm, nv) = update(p[k], m[k], v[k], g[k]);
+                                let keep = f[k];
+                                p[k] = if keep { p[k] } else { np };
+                                m[k] = if keep { m[k] } else { nm };
+                                v[k] = if keep { v[k] } else { nv };
+                            }
                         }
-                        for k in x * width..(x + 1) * width {
-                            m[k] = b1 * m[k] + (1.0 - b1) * g[k];
-                            v[k] = b2 * v[k] + (1.0 - b2) * g[k] * g[k];
-                            let step = lr * (m[k] / c1) / ((v[k] / c2).sqrt() + eps);
-                            p[k] = (p[k] - step).clamp(bounds.0, bounds.1);
+                        None => {
+                            for k in 0..p.len() {
+                                (p[k], m[k], v[k]) = update(p[k], m[k], v[k], g[k]);
+                            }
                         }
                     }
                 }

@@ -182,10 +182,12 @@ where
     let settings = problem.settings();
     let first = state.next_iter;
     for it in first..cfg.iters {
-        let terms = iteration(problem, state, &mut ws, it, &settings);
+        // Loss values are summed on logged iterations only (the gradients need no sums).
+        let logged = it.is_multiple_of(cfg.output.log_every) || it + 1 == cfg.iters;
+        let terms = iteration(problem, state, &mut ws, it, &settings, logged);
         let p = density_params(cfg, it);
         let plan = stage_plan(cfg, it);
-        if it.is_multiple_of(cfg.output.log_every) || it + 1 == cfg.iters {
+        if logged {
             let a = problem.angle(it);
             state.log.push(LogEntry {
                 iter: it,
@@ -212,7 +214,9 @@ where
         }
         state.next_iter = it + 1;
         bar.set_position(state.next_iter as u64);
-        bar.set_message(format!("{} loss {:.4}", plan.stage.name(), terms.total()));
+        if logged {
+            bar.set_message(format!("{} loss {:.4}", plan.stage.name(), terms.total()));
+        }
         let done_here = state.next_iter - first;
         let stop = cfg.output.stop_after > 0
             && done_here >= cfg.output.stop_after
@@ -264,6 +268,7 @@ fn iteration(
     ws: &mut Workspace,
     it: usize,
     settings: &MarchSettings,
+    logged: bool,
 ) -> LossTerms {
     let cfg = problem.cfg;
     let geom = problem.geom;
@@ -428,6 +433,7 @@ fn iteration(
             live,
             &mut ws.residual,
             &mut ws.grad_occ,
+            logged,
         );
         terms.laplacian = rv.laplacian;
         terms.tv = rv.tv;
@@ -481,6 +487,7 @@ fn iteration(
                 cfg.regularisers.tv_eps,
                 live,
                 &mut ws.grad_colour[f],
+                logged,
             );
             state.adam_colours[f].step_live(
                 &cfg.adam,

@@ -36,15 +36,18 @@ pub struct RegValues {
     pub binarisation: f32,
 }
 
-/// Huber-smoothed |d| and its derivative; `inv_eps` is 1/ε.
-#[inline]
+/// Huber-smoothed |d| and its derivative; `inv_eps` is 1/ε. Written without branches
+/// (the derivative is `d/ε` clamped to ±1, which is `sign(d)` beyond ε) so loops over it
+/// vectorise.
+#[inline(always)]
 fn huber(d: f32, eps: f32, inv_eps: f32) -> (f32, f32) {
     let a = d.abs();
-    if a <= eps {
-        (0.5 * d * d * inv_eps, d * inv_eps)
+    let value = if a <= eps {
+        0.5 * d * d * inv_eps
     } else {
-        (a - 0.5 * eps, d.signum())
-    }
+        a - 0.5 * eps
+    };
+    (value, (d * inv_eps).clamp(-1.0, 1.0))
 }
 
 /// The 6 face neighbours of (x, y, z) at index `i`: −x, +x, −y, +y, −z, +z.
@@ -61,8 +64,115 @@ fn neighbours(n: usize, x: usize, y: usize, z: usize, i: usize) -> [Option<usize
     ]
 }
 
-/// Adds the regularisers' gradients to `grad` (live voxels only) and returns their values.
-/// `interior` marks voxels excluded from sparsity and binarisation (empty slice: none).
+/// The rows around `row` of a per-voxel array: this, −y, +y, −z, +z. A missing neighbour
+/// row is the row itself, so its differences (and, at the border, its residual, which is
+/// zero there) contribute exactly nothing.
+fn rows<T>(a: &[T], n: usize, row: usize) -> [&[T]; 5] {
+    let (y, z) = (row % n, row / n);
+    let at = |r: usize| &a[r * n..(r + 1) * n];
+    [
+        at(row),
+        at(if y > 0 { row - 1 } else { row }),
+        at(if y + 1 < n { row + 1 } else { row }),
+        at(if z > 0 { row - n } else { row }),
+        at(if z + 1 < n { row + n } else { row }),
+    ]
+}
+
+/// Per-voxel weights of the gradient terms (already divided by N³).
+struct VoxelWeights {
+    laplacian: f32,
+    tv: f32,
+    sparsity: f32,
+    binarisation: f32,
+    eps: f32,
+    inv_eps: f32,
+}
+
+/// The gradient of every term at voxel `x` of a row, adding to `g[x]`; with `VALUES` also
+/// the terms' sums. `o` and `r` are the occupancy and residual rows: this, −y, +y, −z, +z.
+/// Terms with zero weight add exactly zero, so the result equals evaluating only the
+/// enabled terms, bit for bit, whichever path computes it.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn voxel<const VALUES: bool>(
+    x: usize,
+    n: usize,
+    o: &[&[f32]; 5],
+    r: &[&[f32]; 5],
+    inside: &[bool],
+    k: &VoxelWeights,
+    g: &mut [f32],
+    sums: &mut [f32; 4],
+) {
+    let (xm, xp) = (x.saturating_sub(1), (x + 1).min(n - 1));
+    let c = o[0][x];
+    let nb = [o[0][xm], o[0][xp], o[1][x], o[2][x], o[3][x], o[4][x]];
+    let ri = r[0][x];
+    let rn = [r[0][xm], r[0][xp], r[1][x], r[2][x], r[3][x], r[4][x]];
+    let outside = inside.is_empty() || !inside[x];
+    let (acc, s) = voxel_terms(c, nb, ri, rn, outside, k);
+    if VALUES {
+        for j in 0..4 {
+            sums[j] += s[j];
+        }
+    }
+    g[x] += acc;
+}
+
+/// [`voxel`] for a voxel with both x neighbours, gradient only.
+#[inline(always)]
+fn voxel_inner(
+    x: usize,
+    o: &[&[f32]; 5],
+    r: &[&[f32]; 5],
+    inside: &[bool],
+    k: &VoxelWeights,
+    g: &mut [f32],
+) {
+    let c = o[0][x];
+    let nb = [o[0][x - 1], o[0][x + 1], o[1][x], o[2][x], o[3][x], o[4][x]];
+    let ri = r[0][x];
+    let rn = [r[0][x - 1], r[0][x + 1], r[1][x], r[2][x], r[3][x], r[4][x]];
+    let outside = inside.is_empty() || !inside[x];
+    g[x] += voxel_terms(c, nb, ri, rn, outside, k).0;
+}
+
+/// One voxel's gradient and its contributions to the four sums (Laplacian residual², TV
+/// over the +axis pairs, sparsity, binarisation).
+#[inline(always)]
+fn voxel_terms(
+    o: f32,
+    nb: [f32; 6],
+    r: f32,
+    rn: [f32; 6],
+    outside: bool,
+    k: &VoxelWeights,
+) -> (f32, [f32; 4]) {
+    let mut s = r;
+    for v in rn {
+        s -= v / 6.0;
+    }
+    let mut acc = k.laplacian * s;
+    let mut tv = 0.0f32;
+    for (j, v) in nb.iter().enumerate() {
+        let (h, dh) = huber(o - v, k.eps, k.inv_eps);
+        acc += k.tv * dh;
+        if j % 2 == 1 {
+            tv += h;
+        }
+    }
+    let out = if outside { 1.0f32 } else { 0.0 };
+    acc += out * k.sparsity;
+    acc += out * k.binarisation * (1.0 - 2.0 * o);
+    (acc, [r * r, tv, out * o, out * o * (1.0 - o)])
+}
+
+/// Adds the regularisers' gradients to `grad` (live voxels only) and returns their values
+/// when `values` is set (NaN otherwise: they are needed only for the loss log, and leaving
+/// the sums out lets the compiler vectorise the gradient loop). `interior` marks voxels
+/// excluded from sparsity and binarisation (empty slice: none).
+#[allow(clippy::too_many_arguments)]
 pub fn density_regularisers(
     geom: &GridGeometry,
     occ: &[f32],
@@ -71,6 +181,7 @@ pub fn density_regularisers(
     live: &LiveSet,
     residual: &mut Vec<f32>,
     grad: &mut [f32],
+    values: bool,
 ) -> RegValues {
     let len = geom.len();
     let inv = 1.0 / len as f32;
@@ -103,61 +214,68 @@ pub fn density_regularisers(
                 }
             });
     }
-    let (eps, inv_eps) = (w.tv_eps, 1.0 / w.tv_eps);
     let residual = &*residual;
-    let partial: Vec<[f32; 4]> = grad
-        .par_chunks_mut(n)
-        .enumerate()
-        .map(|(row, g)| {
-            let (y, z) = (row % n, row / n);
-            let mut sums = [0.0f32; 4];
-            for &(x0, x1) in live.runs(y, z) {
-                for x in x0 as usize..x1 as usize {
-                    let i = row * n + x;
-                    let nb = neighbours(n, x, y, z, i);
-                    let o = occ[i];
-                    let mut acc = 0.0f32;
-                    if lap_on {
-                        let r = residual[i];
-                        sums[0] += r * r;
-                        let mut s = r;
-                        for j in nb.iter().flatten() {
-                            s -= residual[*j] / 6.0;
-                        }
-                        acc += w.laplacian * 2.0 * inv * s;
-                    }
-                    if w.tv > 0.0 {
-                        for (k, j) in nb.iter().enumerate() {
-                            if let Some(j) = j {
-                                let (s, ds) = huber(o - occ[*j], eps, inv_eps);
-                                acc += w.tv * inv * ds;
-                                // Each pair counted once in the value: the +axis neighbour.
-                                if k % 2 == 1 {
-                                    sums[1] += s;
-                                }
-                            }
-                        }
-                    }
-                    if interior.is_empty() || !interior[i] {
-                        if w.sparsity > 0.0 {
-                            sums[2] += o;
-                            acc += w.sparsity * inv;
-                        }
-                        if w.binarisation > 0.0 {
-                            sums[3] += o * (1.0 - o);
-                            acc += w.binarisation * inv * (1.0 - 2.0 * o);
-                        }
-                    }
-                    g[x] += acc;
+    let k = VoxelWeights {
+        laplacian: if lap_on { w.laplacian * 2.0 * inv } else { 0.0 },
+        tv: w.tv * inv,
+        sparsity: w.sparsity * inv,
+        binarisation: w.binarisation * inv,
+        eps: w.tv_eps,
+        inv_eps: 1.0 / w.tv_eps,
+    };
+    let row_pass = |row: usize, g: &mut [f32], sums: &mut [f32; 4], values: bool| {
+        let (y, z) = (row % n, row / n);
+        let o = rows(occ, n, row);
+        // Without the Laplacian the residual is not computed; its weight is zero then.
+        let r = if lap_on { rows(residual, n, row) } else { o };
+        let inside: &[bool] = if interior.is_empty() {
+            &[]
+        } else {
+            &interior[row * n..(row + 1) * n]
+        };
+        for &(x0, x1) in live.runs(y, z) {
+            let (x0, x1) = (x0 as usize, x1 as usize);
+            if values {
+                for x in x0..x1 {
+                    voxel::<true>(x, n, &o, &r, inside, &k, g, sums);
+                }
+            } else {
+                // The run's inner part has both x neighbours: straight-line code the
+                // compiler vectorises; the ends clamp their x neighbour.
+                let (a, b) = (x0.max(1), x1.min(n - 1));
+                for x in x0..a.min(x1) {
+                    voxel::<false>(x, n, &o, &r, inside, &k, g, sums);
+                }
+                for x in a..b {
+                    voxel_inner(x, &o, &r, inside, &k, g);
+                }
+                for x in b.max(a).max(x0)..x1 {
+                    voxel::<false>(x, n, &o, &r, inside, &k, g, sums);
                 }
             }
-            sums
-        })
-        .collect();
-    // Per-row partial sums added in row order: the same for any thread count.
-    let [lap, tv, sp, bin] = partial.iter().fold([0.0f32; 4], |a, b| {
-        [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
-    });
+        }
+    };
+    let (lap, tv, sp, bin) = if values {
+        let partial: Vec<[f32; 4]> = grad
+            .par_chunks_mut(n)
+            .enumerate()
+            .map(|(row, g)| {
+                let mut sums = [0.0f32; 4];
+                row_pass(row, g, &mut sums, true);
+                sums
+            })
+            .collect();
+        // Per-row partial sums added in row order: the same for any thread count.
+        let t = partial.iter().fold([0.0f32; 4], |a, b| {
+            [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
+        });
+        (t[0], t[1], t[2], t[3])
+    } else {
+        grad.par_chunks_mut(n).enumerate().for_each(|(row, g)| {
+            row_pass(row, g, &mut [0.0; 4], false);
+        });
+        (f32::NAN, f32::NAN, f32::NAN, f32::NAN)
+    };
     RegValues {
         laplacian: w.laplacian * lap * inv,
         tv: w.tv * tv * inv,
@@ -167,7 +285,7 @@ pub fn density_regularisers(
 }
 
 /// Colour TV over occupied neighbour pairs (live voxels); adds to `grad`, returns the
-/// (weighted) value.
+/// (weighted) value when `values` is set (NaN otherwise: only the loss log needs it).
 #[allow(clippy::too_many_arguments)]
 pub fn colour_tv(
     geom: &GridGeometry,
@@ -178,28 +296,27 @@ pub fn colour_tv(
     eps: f32,
     live: &LiveSet,
     grad: &mut [[f32; 3]],
+    values: bool,
 ) -> f32 {
     if weight <= 0.0 {
         return 0.0;
     }
     let n = geom.n;
+    // Occupied pairs along +x, +y, +z (each pair once), for the normalisation.
     let pairs: usize = (0..n * n)
         .into_par_iter()
         .map(|row| {
             let (y, z) = (row % n, row / n);
+            let o = rows(occ, n, row);
             let mut count = 0;
             for &(x0, x1) in live.runs(y, z) {
                 for x in x0 as usize..x1 as usize {
-                    let i = row * n + x;
-                    if occ[i] <= iso {
+                    if o[0][x] <= iso {
                         continue;
                     }
-                    let nb = neighbours(n, x, y, z, i);
-                    count += [nb[1], nb[3], nb[5]]
-                        .iter()
-                        .flatten()
-                        .filter(|&&j| occ[j] > iso)
-                        .count();
+                    count += (x + 1 < n && o[0][x + 1] > iso) as usize
+                        + (y + 1 < n && o[2][x] > iso) as usize
+                        + (z + 1 < n && o[4][x] > iso) as usize;
                 }
             }
             count
@@ -210,39 +327,58 @@ pub fn colour_tv(
     }
     let k = weight / pairs as f32;
     let inv_eps = 1.0 / eps;
-    let partial: Vec<f32> = grad
-        .par_chunks_mut(n)
-        .enumerate()
-        .map(|(row, g)| {
-            let (y, z) = (row % n, row / n);
-            let mut v = 0.0f32;
-            for &(x0, x1) in live.runs(y, z) {
-                for x in x0 as usize..x1 as usize {
-                    let i = row * n + x;
-                    if occ[i] <= iso {
-                        continue;
-                    }
-                    for (kk, j) in neighbours(n, x, y, z, i).iter().enumerate() {
-                        if let Some(j) = j {
-                            if occ[*j] <= iso {
-                                continue;
-                            }
-                            for ch in 0..3 {
-                                let (s, ds) = huber(colour[i][ch] - colour[*j][ch], eps, inv_eps);
-                                g[x][ch] += k * ds;
-                                if kk % 2 == 1 {
-                                    v += s;
-                                }
-                            }
+    let row_pass = |row: usize, g: &mut [[f32; 3]]| -> f32 {
+        let (y, z) = (row % n, row / n);
+        let o = rows(occ, n, row);
+        let c = rows(colour, n, row);
+        let mut v = 0.0f32;
+        for &(x0, x1) in live.runs(y, z) {
+            for x in x0 as usize..x1 as usize {
+                if o[0][x] <= iso {
+                    continue;
+                }
+                // A missing neighbour is the voxel itself: a zero difference adds nothing.
+                let (xm, xp) = (x.saturating_sub(1), (x + 1).min(n - 1));
+                let nb = [
+                    (o[0][xm], c[0][xm]),
+                    (o[0][xp], c[0][xp]),
+                    (o[1][x], c[1][x]),
+                    (o[2][x], c[2][x]),
+                    (o[3][x], c[3][x]),
+                    (o[4][x], c[4][x]),
+                ];
+                let ci = c[0][x];
+                let mut acc = [0.0f32; 3];
+                for (j, (oj, cj)) in nb.into_iter().enumerate() {
+                    let on = if oj > iso { 1.0f32 } else { 0.0 };
+                    for ch in 0..3 {
+                        let (h, dh) = huber(ci[ch] - cj[ch], eps, inv_eps);
+                        acc[ch] += on * dh;
+                        if values && j % 2 == 1 {
+                            v += on * h;
                         }
                     }
                 }
+                for ch in 0..3 {
+                    g[x][ch] += k * acc[ch];
+                }
             }
-            v
-        })
-        .collect();
-    let value: f32 = partial.iter().sum();
-    k * value
+        }
+        v
+    };
+    if values {
+        let partial: Vec<f32> = grad
+            .par_chunks_mut(n)
+            .enumerate()
+            .map(|(row, g)| row_pass(row, g))
+            .collect();
+        k * partial.iter().sum::<f32>()
+    } else {
+        grad.par_chunks_mut(n).enumerate().for_each(|(row, g)| {
+            row_pass(row, g);
+        });
+        f32::NAN
+    }
 }
 
 #[cfg(test)]
@@ -279,7 +415,21 @@ mod tests {
                 &LiveSet::everything(6),
                 res,
                 &mut g,
+                true,
             );
+            // The gradient-only path gives the same gradient, bit for bit.
+            let mut g2 = vec![0.0; occ.len()];
+            density_regularisers(
+                &geom,
+                occ,
+                &interior,
+                w,
+                &LiveSet::everything(6),
+                res,
+                &mut g2,
+                false,
+            );
+            assert_eq!(g, g2);
             ((v.laplacian + v.tv + v.sparsity + v.binarisation) as f64, g)
         };
         let (_, g) = eval(&occ, &mut res);
@@ -313,6 +463,7 @@ mod tests {
             0.05,
             &LiveSet::everything(6),
             &mut gc,
+            true,
         );
         let i = 100;
         let mut c2 = col.clone();
@@ -326,6 +477,7 @@ mod tests {
             0.05,
             &LiveSet::everything(6),
             &mut vec![[0.0; 3]; geom.len()],
+            true,
         );
         c2[i][0] -= 2.0 * h;
         let vm = colour_tv(
@@ -337,6 +489,7 @@ mod tests {
             0.05,
             &LiveSet::everything(6),
             &mut vec![[0.0; 3]; geom.len()],
+            true,
         );
         assert!(v0 > 0.0);
         let fd = (vp - vm) / (2.0 * h);
