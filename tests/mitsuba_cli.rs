@@ -74,9 +74,8 @@ fn gradient_box(center: Vec3, half: f32) -> TriangleMesh {
     }
 }
 
-/// Path depth of the cross-check. At the scenes' own depth 8, ours comes out 0.2–0.3% darker
-/// than Mitsuba in the desk scene's direct view while both agree at 16 and 32: a difference in
-/// how the last segments are cut that is still open (see `depth_eight_truncation`).
+/// Path depth of the cross-check: longer than the scenes' own 8, so more bounces are checked
+/// (the scenes' depth itself is checked by `depth_eight_truncation`).
 const DEPTH: &str = "16";
 
 /// A small design of the built-in pair, made by the optimizer at 24³, in `dir/design`.
@@ -175,28 +174,26 @@ fn gradient_box_agrees_with_mitsuba_in_every_view() {
 }
 
 #[test]
-fn designed_mesh_hero_view_agrees_with_mitsuba() {
+fn designed_mesh_agrees_with_mitsuba_in_every_view() {
     require_mitsuba();
     let dir = tempfile::tempdir().unwrap();
     let design = small_design(dir.path());
-    // The hero view only: the direct and mirror views of a designed mesh do not yet pass the
-    // strict tile test (see `designed_mirror_view_at_8x8_tiles`).
     let (ok, text) = compare(
         &root().join("scenes/desk_mirror.toml"),
         Some(&design.join("design.ply")),
-        "hero",
+        "direct,mirror,hero",
         &dir.path().join("cmp"),
         64,
     );
     assert!(ok, "{text}");
 }
 
-/// Open discrepancies, kept as tests so they are seen and can be run by hand
-/// (`cargo test --release --test mitsuba_cli -- --ignored`): at max_depth 8 the desk scene's
-/// direct view is 0.2–0.3% darker than Mitsuba's; the designed mesh's direct view differs in
-/// blue by about 0.5% even at depth 16 (`mia mitsuba compare` on a design shows it).
+/// The scenes' own depth 8 (Russian roulette from 5, so the cut at the 8th segment matters).
+/// Once reported as a 0.2–0.3% truncation bias in the direct view: there is none (both
+/// renderers agree to 0.02% ± 0.03% at 4096 spp); with 64 spp per Mitsuba seed, our seed-0
+/// stream of 256 samples happens to come out 3σ bright against 15 other seeds. 256 spp per
+/// seed dilutes that draw, and a real 0.2% difference would fail by about 3.7σ.
 #[test]
-#[ignore = "open: ours vs Mitsuba differ by 0.2-0.5% in these direct views (see the issue note)"]
 fn depth_eight_truncation() {
     require_mitsuba();
     let dir = tempfile::tempdir().unwrap();
@@ -210,7 +207,7 @@ fn depth_eight_truncation() {
         Some(&mesh_path),
         "direct,mirror",
         &dir.path().join("d8"),
-        64,
+        256,
         "8",
         96,
         8,
@@ -292,8 +289,10 @@ fn a_broken_mirror_reflectance_is_caught() {
     );
 }
 
+/// A designed mesh at 128² in 8×8 tiles: its many small triangles and creases once made the
+/// tile z-scores 1.8× wider than N(0, 1) and the direct view 0.25% redder, because our rays
+/// left surfaces 1e-5 · (1 + max |p|) off them where Mitsuba uses its `RayEpsilon`, 8.9e-5.
 #[test]
-#[ignore = "open: designed mesh, mirror view: tile z-scores spread 1.3x wider than normal (means agree to 0.04%)"]
 fn designed_mirror_view_at_8x8_tiles() {
     require_mitsuba();
     let dir = tempfile::tempdir().unwrap();

@@ -8,6 +8,11 @@
 //! have been traced (Mitsuba's default 5), continuing with probability
 //! `min(max(throughput), 0.95)`.
 //!
+//! Rays leave a surface from a point pushed off it along the geometric normal by Mitsuba's
+//! `RayEpsilon` · (1 + max |p|), and shadow rays stop `ShadowEpsilon` of their length short
+//! of the light ([`crate::world::RAY_EPSILON`]): with other offsets, paths leaving the creases
+//! of fine meshes differ from Mitsuba's by more than noise.
+//!
 //! The constant environment is reached only by BSDF sampling (it is not sampled by
 //! next-event estimation), so it needs no MIS weight.
 
@@ -136,10 +141,10 @@ pub fn trace_path(
                 if let Some((_, ls)) = world.lights.sample(h.p, u_pick, u_light) {
                     let cos_s = n.dot(ls.dir);
                     if cos_s > 0.0 {
-                        let o = world.spawn_origin(h.p, h.ng, ls.dir);
-                        // Stop just short of the light so its own rectangle does not block.
-                        let tmax = (ls.dist * (1.0 - 1e-4)).max(0.0);
-                        if !world.occluded(o, ls.dir, tmax) {
+                        // Mitsuba's shadow ray: from the offset origin to the light point,
+                        // stopping just short of it so its own rectangle does not block.
+                        let (o, d, tmax) = world.shadow_ray(h.p, h.ng, ls.point);
+                        if tmax > 0.0 && !world.occluded(o, d, tmax) {
                             let bsdf_pdf = cos_s * FRAC_1_PI;
                             let w = power_heuristic(ls.pdf, bsdf_pdf);
                             radiance +=

@@ -80,6 +80,8 @@ pub struct RenderSettings {
     /// sRGB colour of a mesh without vertex colours (0.7354 encodes linear 0.5).
     pub default_object_color: [f32; 3],
     /// Offset of spawned rays, relative to 1 + the largest coordinate of the hit point.
+    /// Default: Mitsuba 3's `RayEpsilon` ([`world::RAY_EPSILON`]); a different offset makes
+    /// rays leaving concave creases of fine meshes see different geometry than Mitsuba's.
     pub ray_offset: f32,
     /// PNG exposure in stops; `None` chooses it from the first view rendered.
     pub exposure: Option<f32>,
@@ -101,7 +103,7 @@ impl Default for RenderSettings {
             tile_size: 16,
             mirror_coating: MirrorCoating::Constant,
             default_object_color: [0.7354; 3],
-            ray_offset: 1e-5,
+            ray_offset: world::RAY_EPSILON,
             exposure: None,
             auto_exposure_key: 0.18,
         }

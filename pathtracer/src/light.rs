@@ -18,6 +18,8 @@ pub struct LightSample {
     /// Unit direction from the shading point to the light point.
     pub dir: Vec3,
     pub dist: f32,
+    /// The sampled point on the light.
+    pub point: Vec3,
     /// Radiance arriving along `-dir` (zero from the back side).
     pub radiance: Vec3,
     /// Solid-angle density of having sampled this direction (light choice included).
@@ -102,6 +104,7 @@ impl LightSet {
             LightSample {
                 dir,
                 dist,
+                point: q,
                 radiance: l.radiance,
                 pdf: self.pick[i] * dist2 / (self.area[i] * cos_l),
             },

@@ -5,8 +5,10 @@
 //! angle and `look_at` puts image right at forward × up, row 0 on top; an orthographic sensor
 //! covers 2 × its to_world scale; all BSDFs are one-sided (`twosided` gives the back its own);
 //! PLY float `r,g,b` become the `vertex_color` attribute, used as is (so colours are written
-//! linear). The scene graph written here is the specification our renderer must match
-//! surface for surface: room walls, table box, mirror disk (conductor front, diffuse back),
+//! linear); rays spawned at a surface start `RayEpsilon` (1500 · 2⁻²⁴) · (1 + max |p|) off
+//! it and shadow rays stop `ShadowEpsilon` (10 × that) of their length short (our renderer
+//! uses the same, [`crate::world::RAY_EPSILON`]). The scene graph written here is the
+//! specification our renderer must match surface for surface: room walls, table box, mirror disk (conductor front, diffuse back),
 //! frame ring, black one-sided emitter rectangles, the object with face normals.
 
 use glam::{Mat4, Vec3};

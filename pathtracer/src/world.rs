@@ -9,6 +9,17 @@ use glam::{Vec3, Vec3A};
 use scenes::mesh::srgb_to_linear;
 use scenes::{Scene, TriangleMesh};
 
+/// Mitsuba 3's `math::RayEpsilon` (1500 · 2⁻²⁴): rays spawned at a surface point `p` start
+/// `RAY_EPSILON · (1 + max |p_i|)` off it along the geometric normal (`offset_p`). Measured in
+/// Mitsuba 3.9.1 (`mi.math.RayEpsilon`, `SurfaceInteraction3f.spawn_ray`). The cross-check
+/// depends on it: with a 1e-5 offset, rays leaving the creases of a designed mesh saw
+/// geometry that Mitsuba's rays skip, 0.25% in red and 30 of 256 tiles off by > 4σ.
+pub const RAY_EPSILON: f32 = 1500.0 * (f32::EPSILON * 0.5);
+
+/// Mitsuba 3's `math::ShadowEpsilon` (10 · `RAY_EPSILON`): a shadow ray towards a point stops
+/// this fraction of the distance short of it (`spawn_ray_to`).
+pub const SHADOW_EPSILON: f32 = 10.0 * RAY_EPSILON;
+
 /// What a ray hit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Surface {
@@ -49,7 +60,8 @@ pub struct WorldOptions {
     pub mirror_coating: MirrorCoating,
     /// sRGB colour of a mesh without vertex colours.
     pub default_object_color: [f32; 3],
-    /// Spawned rays start this far (relative to 1 + the largest coordinate) off the surface.
+    /// Spawned rays start this far (relative to 1 + the largest coordinate) off the surface
+    /// (Mitsuba: [`RAY_EPSILON`]).
     pub ray_offset: f32,
 }
 
@@ -347,5 +359,17 @@ impl World {
         } else {
             p - eps * ng
         }
+    }
+
+    /// The shadow ray from `p` (geometric normal `ng`) to `target`, as Mitsuba 3's
+    /// `spawn_ray_to`: origin pushed off the surface towards the target, unit direction from
+    /// that origin, and the distance to stop at, [`SHADOW_EPSILON`] of it short of the target
+    /// (so the target's own surface does not block).
+    #[inline]
+    pub fn shadow_ray(&self, p: Vec3, ng: Vec3, target: Vec3) -> (Vec3, Vec3, f32) {
+        let o = self.spawn_origin(p, ng, target - p);
+        let d = target - o;
+        let dist = d.length();
+        (o, d / dist, dist * (1.0 - SHADOW_EPSILON))
     }
 }
