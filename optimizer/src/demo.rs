@@ -23,8 +23,9 @@ pub fn disk(size: u32) -> RgbImage {
 }
 
 /// Whether (x, y) lies inside a star polygon with `points` tips (the first pointing up),
-/// outer radius `r1`, inner `r0` (even–odd rule over its 2·points vertices).
-fn in_star(x: f32, y: f32, points: u32, r0: f32, r1: f32) -> bool {
+/// outer radius `r1`, inner `r0` (even–odd rule over its 2·points vertices), in image
+/// coordinates (y down) about the star's centre.
+pub fn in_star(x: f32, y: f32, points: u32, r0: f32, r1: f32) -> bool {
     let k = 2 * points as usize;
     let vertex = |i: usize| {
         let a = i as f32 / k as f32 * std::f32::consts::TAU;

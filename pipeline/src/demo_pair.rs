@@ -68,20 +68,9 @@ pub fn star(size: u32) -> RgbaImage {
     let outer = 0.85f32;
     let inner = 0.38f32;
     draw(size, move |x, y| {
-        let angle = y.atan2(x) - std::f32::consts::FRAC_PI_2;
-        let sector = std::f32::consts::TAU / 5.0;
-        // Angle from the nearest tip (tips at 90° + k·72°), in [−36°, 36°].
-        let a = (angle + sector / 2.0).rem_euclid(sector) - sector / 2.0;
-        // Distance to the star's edge along this direction: between the tip (outer) and the
-        // notch (inner), the edge is a straight line; intersect the ray with it.
-        let tip = glam::Vec2::new(outer, 0.0);
-        let notch = glam::Vec2::from_angle(sector / 2.0) * inner;
-        let dir = glam::Vec2::from_angle(a.abs());
-        let edge = notch - tip;
-        let denom = dir.x * edge.y - dir.y * edge.x;
-        let t = (tip.x * edge.y - tip.y * edge.x) / denom;
-        let r = (x * x + y * y).sqrt();
-        (r <= t).then(|| lerp([0.15, 0.55, 0.95], [0.55, 0.2, 0.8], (1.0 - y) * 0.5))
+        // The star polygon of the optimizer's demo pair (image y points down there).
+        optimizer::demo::in_star(x, -y, 5, inner, outer)
+            .then(|| lerp([0.15, 0.55, 0.95], [0.55, 0.2, 0.8], (1.0 - y) * 0.5))
     })
 }
 
