@@ -53,6 +53,33 @@ pub fn label_components_with(
     (labels, sizes)
 }
 
+/// Fills sealed cavities: empty voxels (`occupancy <= iso`) not face-connected to the grid's
+/// boundary (beyond which everything is empty) are set to 1. A sealed void is invisible from
+/// every view but would become a second, inward-facing shell of the mesh and trap resin or
+/// powder in a print. Face connectivity is the strictest for the empty space: two
+/// face-adjacent empty voxels are never separated by the extracted surface, so every void the
+/// surface would seal is found. Returns the number of voxels filled.
+pub fn fill_cavities(geom: &GridGeometry, occupancy: &mut [f32], iso: f32) -> usize {
+    let empty: Vec<bool> = occupancy.iter().map(|&o| o <= iso).collect();
+    let (labels, sizes) = label_components_with(geom, &empty, false);
+    let mut open = vec![false; sizes.len()];
+    let last = geom.n - 1;
+    for i in 0..geom.len() {
+        let c = geom.coords(i);
+        if labels[i] != 0 && c.iter().any(|&v| v == 0 || v == last) {
+            open[labels[i] as usize] = true;
+        }
+    }
+    let mut filled = 0;
+    for (o, &l) in occupancy.iter_mut().zip(&labels) {
+        if l != 0 && !open[l as usize] {
+            *o = 1.0;
+            filled += 1;
+        }
+    }
+    filled
+}
+
 /// Number of members among the 26 neighbours of voxel `i`.
 pub fn member_neighbours(geom: &GridGeometry, member: &[bool], i: usize) -> usize {
     let n = geom.n as i64;
@@ -91,6 +118,40 @@ pub fn largest_component(geom: &GridGeometry, member: &[bool]) -> Vec<bool> {
 mod tests {
     use super::*;
     use glam::Vec3;
+
+    #[test]
+    fn sealed_voids_are_filled_and_open_ones_kept() {
+        let geom = GridGeometry {
+            n: 8,
+            min: Vec3::ZERO,
+            voxel: 1.0,
+        };
+        // A solid 6³ cube at 1..7 with a sealed 2³ void at 3..5, and a 2-voxel tunnel at
+        // x = y = 2, z = 1..3 that opens onto the empty layer z = 0 (so it stays).
+        let mut occ = vec![0.0f32; geom.len()];
+        for z in 1..7 {
+            for y in 1..7 {
+                for x in 1..7 {
+                    occ[geom.index(x, y, z)] = 1.0;
+                }
+            }
+        }
+        for z in 3..5 {
+            for y in 3..5 {
+                for x in 3..5 {
+                    occ[geom.index(x, y, z)] = 0.0;
+                }
+            }
+        }
+        for z in 1..3 {
+            occ[geom.index(2, 2, z)] = 0.2;
+        }
+        let filled = fill_cavities(&geom, &mut occ, 0.5);
+        assert_eq!(filled, 8);
+        assert_eq!(occ[geom.index(3, 3, 3)], 1.0);
+        assert_eq!(occ[geom.index(2, 2, 1)], 0.2);
+        assert_eq!(occ[geom.index(0, 0, 0)], 0.0);
+    }
 
     #[test]
     fn diagonal_voxels_connect_and_separate_blobs_do_not() {

@@ -4,6 +4,7 @@
 use crate::bake::bake_colours;
 use crate::baselines::{projection_colours, visual_hull};
 use crate::checkpoint::{self, CheckpointHeader};
+use crate::components::fill_cavities;
 use crate::config::{DesignConfig, Method};
 use crate::decimate::{decimate, DecimateSettings};
 use crate::error::DesignError;
@@ -163,7 +164,7 @@ pub fn run_design_resumable(
     let field = DesignField::new(geom, &cfg.field, fields);
     let mut prior_optimize = 0.0;
     let mut state: Option<OptimState> = None;
-    let (occupancy, density, colour) = if cfg.method == Method::Sa {
+    let (mut occupancy, density, colour) = if cfg.method == Method::Sa {
         let solid = visual_hull(&geom, &field.region, &centre, [&ta, &tb]);
         if !solid.iter().any(|&s| s) {
             return Err(DesignError::Mesh(
@@ -301,6 +302,7 @@ pub fn run_design_resumable(
 
     // Mesh.
     let t_mesh = Instant::now();
+    let filled_cavities = fill_cavities(&geom, &mut occupancy, cfg.mesh.iso);
     let mut mesh = extract_surface(&geom, &occupancy, cfg.mesh.iso);
     if mesh.triangles.is_empty() {
         return Err(DesignError::Mesh(format!(
@@ -460,6 +462,7 @@ pub fn run_design_resumable(
             "watertight": stats.watertight,
             "oriented": stats.oriented,
             "volume_cm3": stats.volume_cm3,
+            "filled_cavity_voxels": filled_cavities,
             "decimation": decimation.map(|d| serde_json::json!({
                 "keep": cfg.mesh.decimate,
                 "triangles_before": d.triangles_before,
