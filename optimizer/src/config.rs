@@ -244,8 +244,11 @@ pub struct RenderConfig {
     /// Side in voxels of the occupancy blocks used for skipping (default 4).
     pub block_size: usize,
     /// Share of the scene's viewer ranges the per-iteration angle is drawn from, centred on
-    /// the nominal angle (1: the whole range, so the design holds over it; 0: the nominal
-    /// angle only, as the paper's fixed views).
+    /// the nominal angle (0.3; 1: the whole range; 0: the nominal angle only, as the paper's
+    /// fixed views). 0.3 rather than 1 because measured over the whole range a design trained
+    /// on the whole range holds worse, not better, once strokes are thin: at 64³ and SS over
+    /// 6 sampled angles, a CJK pair scores 0.686 with 0.3, 0.654 with 0, 0.357 with 1; Latin
+    /// 0.817 / 0.801 (0.3 / 1), emoji 0.655 / 0.649, digits 0.911 / 0.915.
     pub angle_spread: f32,
     /// Jitter each training ray's first point within one step (stratified sampling along the
     /// ray, which removes banding); renders for previews and metrics never jitter.
@@ -261,7 +264,7 @@ impl Default for RenderConfig {
             termination_transmittance: 1e-3,
             skip_density: 1e-4,
             block_size: 4,
-            angle_spread: 1.0,
+            angle_spread: 0.3,
             jitter: true,
         }
     }
