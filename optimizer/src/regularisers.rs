@@ -90,14 +90,16 @@ struct VoxelWeights {
 }
 
 /// The gradient of every term at voxel `x` of a row, adding to `g[x]`; with `VALUES` also
-/// the terms' sums. `o` and `r` are the occupancy and residual rows: this, −y, +y, −z, +z.
+/// the terms' sums. `o` and `r` are the occupancy and residual rows: this, −y, +y, −z, +z;
+/// `xm` and `xp` index the x neighbours (the voxel itself where there is none).
 /// Terms with zero weight add exactly zero, so the result equals evaluating only the
 /// enabled terms, bit for bit, whichever path computes it.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn voxel<const VALUES: bool>(
     x: usize,
-    n: usize,
+    xm: usize,
+    xp: usize,
     o: &[&[f32]; 5],
     r: &[&[f32]; 5],
     inside: &[bool],
@@ -105,7 +107,6 @@ fn voxel<const VALUES: bool>(
     g: &mut [f32],
     sums: &mut [f32; 4],
 ) {
-    let (xm, xp) = (x.saturating_sub(1), (x + 1).min(n - 1));
     let c = o[0][x];
     let nb = [o[0][xm], o[0][xp], o[1][x], o[2][x], o[3][x], o[4][x]];
     let ri = r[0][x];
@@ -118,24 +119,6 @@ fn voxel<const VALUES: bool>(
         }
     }
     g[x] += acc;
-}
-
-/// [`voxel`] for a voxel with both x neighbours, gradient only.
-#[inline(always)]
-fn voxel_inner(
-    x: usize,
-    o: &[&[f32]; 5],
-    r: &[&[f32]; 5],
-    inside: &[bool],
-    k: &VoxelWeights,
-    g: &mut [f32],
-) {
-    let c = o[0][x];
-    let nb = [o[0][x - 1], o[0][x + 1], o[1][x], o[2][x], o[3][x], o[4][x]];
-    let ri = r[0][x];
-    let rn = [r[0][x - 1], r[0][x + 1], r[1][x], r[2][x], r[3][x], r[4][x]];
-    let outside = inside.is_empty() || !inside[x];
-    g[x] += voxel_terms(c, nb, ri, rn, outside, k).0;
 }
 
 /// One voxel's gradient and its contributions to the four sums (Laplacian residual², TV
@@ -235,22 +218,23 @@ pub fn density_regularisers(
         };
         for &(x0, x1) in live.runs(y, z) {
             let (x0, x1) = (x0 as usize, x1 as usize);
+            let clamped = |x: usize| (x, x.saturating_sub(1), (x + 1).min(n - 1));
             if values {
-                for x in x0..x1 {
-                    voxel::<true>(x, n, &o, &r, inside, &k, g, sums);
+                for (x, xm, xp) in (x0..x1).map(clamped) {
+                    voxel::<true>(x, xm, xp, &o, &r, inside, &k, g, sums);
                 }
             } else {
                 // The run's inner part has both x neighbours: straight-line code the
                 // compiler vectorises; the ends clamp their x neighbour.
                 let (a, b) = (x0.max(1), x1.min(n - 1));
-                for x in x0..a.min(x1) {
-                    voxel::<false>(x, n, &o, &r, inside, &k, g, sums);
+                for (x, xm, xp) in (x0..a.min(x1)).map(clamped) {
+                    voxel::<false>(x, xm, xp, &o, &r, inside, &k, g, sums);
                 }
                 for x in a..b {
-                    voxel_inner(x, &o, &r, inside, &k, g);
+                    voxel::<false>(x, x - 1, x + 1, &o, &r, inside, &k, g, sums);
                 }
-                for x in b.max(a).max(x0)..x1 {
-                    voxel::<false>(x, n, &o, &r, inside, &k, g, sums);
+                for (x, xm, xp) in (b.max(a).max(x0)..x1).map(clamped) {
+                    voxel::<false>(x, xm, xp, &o, &r, inside, &k, g, sums);
                 }
             }
         }
