@@ -328,6 +328,8 @@ fn demo_runs_the_whole_pipeline_and_reports() {
     }
     assert!(out.join("report/index.html").exists());
     assert!(out.join("designs/sun-star/full/design.ply").exists());
+    // The bench drops a finished design's checkpoint (only an interrupted one needs it).
+    assert!(!out.join("designs/sun-star/full/checkpoint").exists());
     assert!(out.join("renders/sun-star/full/angle00_hero.png").exists());
 }
 
