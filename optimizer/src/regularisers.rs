@@ -449,32 +449,25 @@ mod tests {
             &mut gc,
             true,
         );
+        let value_at = |c: &[[f32; 3]]| {
+            colour_tv(
+                &geom,
+                &occ2,
+                0.5,
+                c,
+                0.5,
+                0.05,
+                &LiveSet::everything(6),
+                &mut vec![[0.0; 3]; geom.len()],
+                true,
+            )
+        };
         let i = 100;
         let mut c2 = col.clone();
         c2[i][0] += h;
-        let vp = colour_tv(
-            &geom,
-            &occ2,
-            0.5,
-            &c2,
-            0.5,
-            0.05,
-            &LiveSet::everything(6),
-            &mut vec![[0.0; 3]; geom.len()],
-            true,
-        );
+        let vp = value_at(&c2);
         c2[i][0] -= 2.0 * h;
-        let vm = colour_tv(
-            &geom,
-            &occ2,
-            0.5,
-            &c2,
-            0.5,
-            0.05,
-            &LiveSet::everything(6),
-            &mut vec![[0.0; 3]; geom.len()],
-            true,
-        );
+        let vm = value_at(&c2);
         assert!(v0 > 0.0);
         let fd = (vp - vm) / (2.0 * h);
         assert!(
