@@ -28,7 +28,7 @@ fn require_mitsuba() {
 /// front/back flip between the renderers changes the picture.
 fn gradient_box(center: Vec3, half: f32) -> TriangleMesh {
     let mut positions = Vec::new();
-    let mut colors = Vec::new();
+    let mut colours = Vec::new();
     let mut triangles = Vec::new();
     // (outward normal, u axis, v axis) with u × v = normal.
     let faces = [
@@ -55,7 +55,7 @@ fn gradient_box(center: Vec3, half: f32) -> TriangleMesh {
                     4 => [a, b, 0.9],
                     _ => [0.9 - 0.8 * b, 0.8, a],
                 };
-                colors.push(c);
+                colours.push(c);
             }
         }
         for j in 0..n {
@@ -69,7 +69,7 @@ fn gradient_box(center: Vec3, half: f32) -> TriangleMesh {
     }
     TriangleMesh {
         positions,
-        colors: Some(colors),
+        colours: Some(colours),
         triangles,
     }
 }
@@ -155,7 +155,7 @@ fn gradient_box_agrees_with_mitsuba_in_every_view() {
     let scene = Scene::load(&scene_path).unwrap();
     let mesh = gradient_box(scene.object.center, 0.022);
     let mesh_path = dir.path().join("box.ply");
-    mesh.write_ply(&mesh_path, scenes::PlyColors::SrgbUchar)
+    mesh.write_ply(&mesh_path, scenes::PlyColours::SrgbUchar)
         .unwrap();
     let (ok, text) = compare(
         &scene_path,
@@ -200,7 +200,7 @@ fn depth_eight_truncation() {
     let scene = Scene::load(&root().join("scenes/desk_mirror.toml")).unwrap();
     let mesh_path = dir.path().join("box.ply");
     gradient_box(scene.object.center, 0.022)
-        .write_ply(&mesh_path, scenes::PlyColors::SrgbUchar)
+        .write_ply(&mesh_path, scenes::PlyColours::SrgbUchar)
         .unwrap();
     let (ok, text) = compare_at(
         &root().join("scenes/desk_mirror.toml"),
@@ -231,9 +231,9 @@ fn light_seen_only_through_the_mirror_and_furnace_agree() {
     let scene_path = root().join("tests/fixtures/mitsuba/furnace.toml");
     let scene = Scene::load(&scene_path).unwrap();
     let mut mesh = gradient_box(scene.object.center, 0.02);
-    mesh.colors = Some(vec![[1.0; 3]; mesh.positions.len()]);
+    mesh.colours = Some(vec![[1.0; 3]; mesh.positions.len()]);
     let mesh_path = dir.path().join("white.ply");
-    mesh.write_ply(&mesh_path, scenes::PlyColors::SrgbUchar)
+    mesh.write_ply(&mesh_path, scenes::PlyColours::SrgbUchar)
         .unwrap();
     let (ok, text) = compare(
         &scene_path,

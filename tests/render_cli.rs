@@ -1,7 +1,7 @@
 //! `mia render` end to end: outputs and render.json for a small mesh, warnings for an
 //! uncoloured mesh, and exit code 1 with a message naming the file for bad input.
 
-use scenes::{PlyColors, TriangleMesh};
+use scenes::{PlyColours, TriangleMesh};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -14,13 +14,13 @@ fn scene() -> PathBuf {
 }
 
 /// A 5 cm cube at the design volume's centre, as OBJ text (the root package has no glam).
-fn cube_obj(colors: bool) -> String {
+fn cube_obj(colours: bool) -> String {
     let (o, h) = ([0.0f32, 0.79, 0.045], 0.025f32);
     let mut text = String::new();
     for i in 0..8 {
         let c = |k: usize| o[k] + if i & (1 << k) != 0 { h } else { -h };
         text.push_str(&format!("v {} {} {}", c(0), c(1), c(2)));
-        text.push_str(if colors { " 0.9 0.1 0.2\n" } else { "\n" });
+        text.push_str(if colours { " 0.9 0.1 0.2\n" } else { "\n" });
     }
     for q in [
         [0, 4, 6, 2],
@@ -41,10 +41,10 @@ fn cube_obj(colors: bool) -> String {
     text
 }
 
-fn cube(colors: bool) -> TriangleMesh {
+fn cube(colours: bool) -> TriangleMesh {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("cube.obj");
-    std::fs::write(&p, cube_obj(colors)).unwrap();
+    std::fs::write(&p, cube_obj(colours)).unwrap();
     scenes::read_mesh(&p).unwrap()
 }
 
@@ -72,7 +72,7 @@ fn render(mesh: &Path, out: &Path, extra: &[&str]) -> Output {
 fn renders_views_with_aovs_and_render_json() {
     let dir = tempfile::tempdir().unwrap();
     let mesh = dir.path().join("cube.ply");
-    cube(true).write_ply(&mesh, PlyColors::SrgbUchar).unwrap();
+    cube(true).write_ply(&mesh, PlyColours::SrgbUchar).unwrap();
     let out = dir.path().join("out");
     let o = render(
         &mesh,
@@ -129,7 +129,7 @@ fn bad_input_exits_1_naming_the_problem() {
     let dir = tempfile::tempdir().unwrap();
     let mut bytes = Vec::new();
     cube(true)
-        .write_ply_to(&mut bytes, PlyColors::SrgbUchar)
+        .write_ply_to(&mut bytes, PlyColours::SrgbUchar)
         .unwrap();
     let cut = dir.path().join("cut.ply");
     std::fs::write(&cut, &bytes[..bytes.len() - 9]).unwrap();

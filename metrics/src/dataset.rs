@@ -191,7 +191,8 @@ impl DatasetConfig {
 #[serde(tag = "fill", rename_all = "snake_case")]
 pub enum Fill {
     Solid {
-        color: [u8; 3],
+        #[serde(rename = "color")]
+        colour: [u8; 3],
     },
     /// `a` on one side of a line through the centre at `angle_deg`, `b` on the other.
     TwoTone {
@@ -206,10 +207,7 @@ pub enum Fill {
         angle_deg: f32,
     },
     /// From `inner` at the centre to `outer` at the foreground's rim.
-    Radial {
-        inner: [u8; 3],
-        outer: [u8; 3],
-    },
+    Radial { inner: [u8; 3], outer: [u8; 3] },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -254,7 +252,7 @@ fn hex(c: [u8; 3]) -> String {
 impl Fill {
     pub fn describe(&self) -> String {
         match *self {
-            Fill::Solid { color } => format!("solid {}", hex(color)),
+            Fill::Solid { colour } => format!("solid {}", hex(colour)),
             Fill::TwoTone { a, b, angle_deg } => {
                 format!("two-tone {}/{} at {angle_deg:.0}°", hex(a), hex(b))
             }
@@ -652,7 +650,7 @@ fn random_fill(rng: &mut ChaCha8Rng) -> Fill {
     }
     let angle_deg = rng.random_range(0.0f32..180.0);
     match rng.random_range(0..4u32) {
-        0 => Fill::Solid { color: a },
+        0 => Fill::Solid { colour: a },
         1 => Fill::TwoTone { a, b, angle_deg },
         2 => Fill::Linear { a, b, angle_deg },
         _ => Fill::Radial { inner: a, outer: b },
@@ -671,7 +669,7 @@ fn fill_at(fill: &Fill, p: [f32; 2]) -> [u8; 3] {
         [0, 1, 2].map(|i| (a[i] as f32 + (b[i] as f32 - a[i] as f32) * t).round() as u8)
     };
     match *fill {
-        Fill::Solid { color } => color,
+        Fill::Solid { colour } => colour,
         Fill::TwoTone { a, b, angle_deg } => {
             let d = dir(angle_deg);
             if p[0] * d[0] + p[1] * d[1] < 0.0 {
@@ -1116,7 +1114,7 @@ mod tests {
             ..DatasetConfig::default()
         };
         let fill = Fill::Solid {
-            color: [200, 10, 10],
+            colour: [200, 10, 10],
         };
         let r = config.fill_fraction * 128.0 / 2.0;
         let area = |img: &RgbaImage| -> f32 { img.pixels().map(|p| p[3] as f32 / 255.0).sum() };

@@ -188,7 +188,7 @@ mod tests {
         m.positions.extend(&b.positions);
         m.triangles
             .extend(b.triangles.iter().map(|t| t.map(|v| v + base)));
-        m.colors = None;
+        m.colours = None;
         m
     }
 

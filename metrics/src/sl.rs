@@ -157,7 +157,7 @@ mod tests {
         }
         TriangleMesh {
             positions,
-            colors: None,
+            colours: None,
             triangles,
         }
     }

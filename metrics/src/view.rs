@@ -69,7 +69,7 @@ pub fn evaluate_view(
     pred_tag: &[f32],
     albedo: &[[f32; 3]],
     target_mask: &[f32],
-    target_color: &[[f32; 3]],
+    target_colour: &[[f32; 3]],
     width: usize,
     height: usize,
 ) -> Result<ViewScores, MetricsError> {
@@ -78,7 +78,7 @@ pub fn evaluate_view(
         pred_tag,
         albedo,
         target_mask,
-        target_color,
+        target_colour,
         width,
         height,
     )
@@ -92,7 +92,7 @@ pub fn evaluate_view_with(
     pred_tag: &[f32],
     albedo: &[[f32; 3]],
     target_mask: &[f32],
-    target_color: &[[f32; 3]],
+    target_colour: &[[f32; 3]],
     width: usize,
     height: usize,
 ) -> Result<ViewScores, MetricsError> {
@@ -113,7 +113,7 @@ pub fn evaluate_view_with(
     check("the predicted tag", pred_tag.len())?;
     check("the albedo", albedo.len())?;
     check("the target mask", target_mask.len())?;
-    check("the target colour", target_color.len())?;
+    check("the target colour", target_colour.len())?;
     // NaN would silently compare as background; refuse it instead.
     if let Some(index) = pred_tag.iter().position(|v| !v.is_finite()) {
         return Err(MetricsError::NonFinite {
@@ -135,7 +135,7 @@ pub fn evaluate_view_with(
     let counts = ss::mask_counts(&p, &t);
     Ok(ViewScores {
         ss: ss::shape_score(&p, &t),
-        cs: cs::colour_error(&p, &t, albedo, target_color),
+        cs: cs::colour_error(&p, &t, albedo, target_colour),
         nl: nl::noise_level(&p, &t, width, height, config.nl_tolerance_px),
         predicted_pixels: counts.predicted,
         target_pixels: counts.target,

@@ -58,5 +58,5 @@ pub fn bake_colours(
             out.map(|c| c.clamp(0.0, 1.0))
         })
         .collect();
-    m.colors = Some(colours);
+    m.colours = Some(colours);
 }

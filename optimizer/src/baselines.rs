@@ -92,7 +92,7 @@ pub fn projection_colours(
                     depth_towards_camera(geom, solid, &views[v], p),
                 ) {
                     if targets[v].mask[k] > 0.5 {
-                        best[found] = (d, targets[v].color[k]);
+                        best[found] = (d, targets[v].colour[k]);
                         found += 1;
                     }
                 }

@@ -80,7 +80,7 @@ pub fn decimate(mesh: &mut TriangleMesh, s: &DecimateSettings) -> DecimateReport
     }
     let indices: Vec<u32> = mesh.triangles.as_flattened().to_vec();
     let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
-    let (attributes, weights): (Vec<f32>, Vec<f32>) = match &mesh.colors {
+    let (attributes, weights): (Vec<f32>, Vec<f32>) = match &mesh.colours {
         Some(c) => (c.as_flattened().to_vec(), vec![s.colour_weight; 3]),
         None => (Vec::new(), Vec::new()),
     };
@@ -109,7 +109,7 @@ pub fn decimate(mesh: &mut TriangleMesh, s: &DecimateSettings) -> DecimateReport
     // Compact: renumber the vertices the kept triangles use, in first-use order.
     let mut remap = vec![u32::MAX; positions.len()];
     let mut new_positions = Vec::new();
-    let mut new_colours = mesh.colors.as_ref().map(|_| Vec::new());
+    let mut new_colours = mesh.colours.as_ref().map(|_| Vec::new());
     let mut triangles = Vec::with_capacity(kept.len() / 3);
     for t in kept.chunks_exact(3) {
         let tri = [t[0], t[1], t[2]].map(|v| {
@@ -117,7 +117,7 @@ pub fn decimate(mesh: &mut TriangleMesh, s: &DecimateSettings) -> DecimateReport
             if *slot == u32::MAX {
                 *slot = new_positions.len() as u32;
                 new_positions.push(mesh.positions[v as usize]);
-                if let (Some(out), Some(c)) = (new_colours.as_mut(), mesh.colors.as_ref()) {
+                if let (Some(out), Some(c)) = (new_colours.as_mut(), mesh.colours.as_ref()) {
                     out.push(c[v as usize]);
                 }
             }
@@ -126,7 +126,7 @@ pub fn decimate(mesh: &mut TriangleMesh, s: &DecimateSettings) -> DecimateReport
         triangles.push(tri);
     }
     mesh.positions = new_positions;
-    mesh.colors = new_colours;
+    mesh.colours = new_colours;
     mesh.triangles = triangles;
     DecimateReport {
         triangles_before: before,
@@ -171,7 +171,7 @@ mod tests {
                 }
             })
             .collect();
-        m.colors = Some(colours);
+        m.colours = Some(colours);
         (m, geom.voxel)
     }
 
@@ -208,7 +208,7 @@ mod tests {
         );
         assert!(r.error <= voxel * 1.0001, "error {}", r.error);
         // Every vertex is used and colours follow their vertices.
-        let colours = m.colors.as_ref().unwrap();
+        let colours = m.colours.as_ref().unwrap();
         assert_eq!(colours.len(), m.positions.len());
         let mut used = vec![false; m.positions.len()];
         for t in &m.triangles {

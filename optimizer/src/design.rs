@@ -23,7 +23,7 @@ use crate::schedule::final_params;
 use crate::smoothing::taubin;
 use crate::targets::{load_target_with, pair_warnings, Target};
 use indicatif::{ProgressBar, ProgressStyle};
-use scenes::{PlyColors, Scene};
+use scenes::{PlyColours, Scene};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -374,14 +374,14 @@ pub fn run_design_resumable(
         [0, 1].map(|v| render_view(&vol, &centre[v], spacing, &settings))
     };
     let renders = render_both(&solid);
-    let metrics = [0, 1].map(|v| mask_metrics(&renders[v], &targets[v].mask, &targets[v].color));
+    let metrics = [0, 1].map(|v| mask_metrics(&renders[v], &targets[v].mask, &targets[v].colour));
     let soft = render_both(&density);
-    let soft_metrics = [0, 1].map(|v| mask_metrics(&soft[v], &targets[v].mask, &targets[v].color));
+    let soft_metrics = [0, 1].map(|v| mask_metrics(&soft[v], &targets[v].mask, &targets[v].colour));
 
     // Outputs.
     let io = |p: PathBuf, r: std::io::Result<()>| r.map_err(|e| DesignError::io(p, e));
     let ply = out_dir.join("design.ply");
-    io(ply.clone(), mesh.write_ply(&ply, PlyColors::SrgbUchar))?;
+    io(ply.clone(), mesh.write_ply(&ply, PlyColours::SrgbUchar))?;
     let obj = out_dir.join("design.obj");
     io(obj.clone(), mesh.write_obj(&obj))?;
     let n = geom.n;

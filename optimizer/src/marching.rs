@@ -114,7 +114,7 @@ pub fn extract_surface(geom: &GridGeometry, value: &[f32], iso: f32) -> Triangle
     }
     TriangleMesh {
         positions,
-        colors: None,
+        colours: None,
         triangles,
     }
 }

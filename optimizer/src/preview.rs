@@ -20,7 +20,7 @@ pub fn preview_image(pixels: &[Pixel], target: &Target) -> RgbImage {
             let rendered = [0, 1, 2].map(|k| to_u8(p.colour[k] + (1.0 - p.alpha)));
             img.put_pixel(x, y, Rgb(rendered));
             let t = if target.mask[i] > 0.5 {
-                target.color[i]
+                target.colour[i]
             } else {
                 [1.0, 1.0, 1.0]
             };

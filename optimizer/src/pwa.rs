@@ -72,7 +72,7 @@ impl ViewTargets {
             width: t.width,
             height: t.height,
             mask: t.mask.clone(),
-            colour: t.color.clone(),
+            colour: t.colour.clone(),
             distance,
             far_weight,
             bce_weight,
@@ -101,7 +101,7 @@ mod tests {
         Target {
             width: n,
             height: n,
-            color: vec![[1.0, 0.0, 0.0]; mask.len()],
+            colour: vec![[1.0, 0.0, 0.0]; mask.len()],
             foreground_fraction: 0.1,
             mask,
             source_size: (n, n),

@@ -20,7 +20,7 @@ pub struct Target {
     /// 1 for foreground, 0 for background.
     pub mask: Vec<f32>,
     /// sRGB in [0, 1]; on background pixels the image's background colour.
-    pub color: Vec<[f32; 3]>,
+    pub colour: Vec<[f32; 3]>,
     /// Share of the frame's pixels that are foreground.
     pub foreground_fraction: f32,
     /// Source image size.
@@ -55,7 +55,7 @@ impl Target {
     pub fn mean_foreground_colour(&self) -> [f32; 3] {
         let mut sum = [0.0f64; 3];
         let mut n = 0.0f64;
-        for (m, c) in self.mask.iter().zip(&self.color) {
+        for (m, c) in self.mask.iter().zip(&self.colour) {
             if *m > 0.5 {
                 for k in 0..3 {
                     sum[k] += c[k] as f64;
@@ -77,7 +77,7 @@ struct Source {
     width: u32,
     height: u32,
     fg: Vec<f32>,
-    color: Vec<[f32; 3]>,
+    colour: Vec<[f32; 3]>,
     foreground_from: &'static str,
     background: [f32; 3],
 }
@@ -176,7 +176,7 @@ fn segment(img: &DynamicImage, path: &Path, cfg: &TargetConfig) -> Result<Source
         width: w,
         height: h,
         fg,
-        color: px.iter().map(|p| [p[0], p[1], p[2]]).collect(),
+        colour: px.iter().map(|p| [p[0], p[1], p[2]]).collect(),
         foreground_from: from,
         background,
     })
@@ -210,14 +210,14 @@ impl Source {
         let yi = (y.floor() as i64).clamp(0, self.height as i64 - 1);
         let nearest = (yi as u32 * self.width + xi as u32) as usize;
         if self.fg[nearest] > 0.5 {
-            return Some(self.color[nearest]);
+            return Some(self.colour[nearest]);
         }
         let fx = (x - 0.5).floor() as i64;
         let fy = (y - 0.5).floor() as i64;
         for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
             if self.fg_at(fx + dx, fy + dy) > 0.5 {
                 let i = ((fy + dy) as u32 * self.width + (fx + dx) as u32) as usize;
-                return Some(self.color[i]);
+                return Some(self.colour[i]);
             }
         }
         None
@@ -255,7 +255,7 @@ pub fn load_target_with(
     let sub = (reduction.ceil() as u32).clamp(2, cfg.max_supersample.max(2));
     let n = (width * height) as usize;
     let mut mask = vec![0.0f32; n];
-    let mut color = vec![src.background; n];
+    let mut colour = vec![src.background; n];
     let mut count = 0usize;
     for y in 0..height {
         for x in 0..width {
@@ -287,7 +287,7 @@ pub fn load_target_with(
                 mask[i] = 1.0;
                 count += 1;
                 if cn > 0.0 {
-                    color[i] = csum.map(|s| s / cn);
+                    colour[i] = csum.map(|s| s / cn);
                 }
             }
         }
@@ -303,7 +303,7 @@ pub fn load_target_with(
         width,
         height,
         mask,
-        color,
+        colour,
         foreground_fraction: count as f32 / n as f32,
         source_size: (src.width, src.height),
         foreground_from: src.foreground_from,
@@ -405,7 +405,7 @@ mod tests {
         assert!((small.foreground_fraction - 1.0 / 16.0).abs() < 0.01);
         assert!((big.foreground_fraction - small.foreground_fraction).abs() < 0.005);
         assert_eq!(big.foreground_width(), 64);
-        let c = big.color[big.index(128, 128)];
+        let c = big.colour[big.index(128, 128)];
         assert!(c[0] > 0.99 && c[1] < 0.01);
         assert_eq!(big.foreground_from, "border colour");
     }

@@ -16,7 +16,7 @@ use std::time::Instant;
 fn test_mesh(center: Vec3, radius: f32, n: usize) -> TriangleMesh {
     let (rows, cols) = (n, 2 * n);
     let mut positions = Vec::new();
-    let mut colors = Vec::new();
+    let mut colours = Vec::new();
     for i in 0..=rows {
         let theta = std::f32::consts::PI * i as f32 / rows as f32;
         for j in 0..cols {
@@ -28,7 +28,7 @@ fn test_mesh(center: Vec3, radius: f32, n: usize) -> TriangleMesh {
                 theta.sin() * phi.sin(),
             );
             positions.push(center + radius * bump * d);
-            colors.push([
+            colours.push([
                 0.5 + 0.5 * (3.0 * phi).sin(),
                 0.5 + 0.5 * (2.0 * theta).cos(),
                 0.6,
@@ -46,7 +46,7 @@ fn test_mesh(center: Vec3, radius: f32, n: usize) -> TriangleMesh {
     }
     TriangleMesh {
         positions,
-        colors: Some(colors),
+        colours: Some(colours),
         triangles,
     }
 }

@@ -327,7 +327,7 @@ mod tests {
         }
         TriangleMesh {
             positions,
-            colors: None,
+            colours: None,
             triangles,
         }
     }

@@ -78,7 +78,8 @@ pub struct RenderSettings {
     pub tile_size: u32,
     pub mirror_coating: MirrorCoating,
     /// sRGB colour of a mesh without vertex colours (0.7354 encodes linear 0.5).
-    pub default_object_color: [f32; 3],
+    #[serde(rename = "default_object_color")]
+    pub default_object_colour: [f32; 3],
     /// Offset of spawned rays, relative to 1 + the largest coordinate of the hit point.
     /// Default: Mitsuba 3's `RayEpsilon` ([`world::RAY_EPSILON`]); a different offset makes
     /// rays leaving concave creases of fine meshes see different geometry than Mitsuba's.
@@ -102,7 +103,7 @@ impl Default for RenderSettings {
             fit: false,
             tile_size: 16,
             mirror_coating: MirrorCoating::Constant,
-            default_object_color: [0.7354; 3],
+            default_object_colour: [0.7354; 3],
             ray_offset: world::RAY_EPSILON,
             exposure: None,
             auto_exposure_key: 0.18,
@@ -160,7 +161,7 @@ impl RenderSettings {
     fn world_options(&self) -> WorldOptions {
         WorldOptions {
             mirror_coating: self.mirror_coating,
-            default_object_color: self.default_object_color,
+            default_object_colour: self.default_object_colour,
             ray_offset: self.ray_offset,
         }
     }
@@ -256,10 +257,10 @@ pub fn fit_mesh(mesh: &TriangleMesh, volume: &scenes::ObjectVolume) -> TriangleM
 pub fn mesh_warnings(scene: &Scene, mesh: &TriangleMesh) -> Vec<String> {
     let mut w = Vec::new();
     let n = mesh.vertex_count();
-    if mesh.colors.is_none() {
+    if mesh.colours.is_none() {
         w.push(format!(
             "the mesh has no vertex colours: it is rendered grey (sRGB {:.3})",
-            RenderSettings::default().default_object_color[0]
+            RenderSettings::default().default_object_colour[0]
         ));
     }
     let plane = scene.mirror_plane();

@@ -13,7 +13,7 @@
 //! object with face normals.
 
 use glam::{Mat4, Vec3};
-use scenes::mesh::{PlyColors, TriangleMesh};
+use scenes::mesh::{PlyColours, TriangleMesh};
 use scenes::{Camera, Projection, Scene};
 use std::fmt::Write as _;
 use std::io;
@@ -140,7 +140,7 @@ pub fn frame_ring(center: Vec3, normal: Vec3, r: f32, width: f32) -> TriangleMes
     }
     TriangleMesh {
         positions,
-        colors: None,
+        colours: None,
         triangles,
     }
 }
@@ -182,7 +182,7 @@ pub fn export_scene(
                 Vec3::X,
                 Vec3::Y,
                 (h.z, h.x),
-                room.floor_color,
+                room.floor_colour,
             ),
             (
                 "ceiling",
@@ -191,7 +191,7 @@ pub fn export_scene(
                 Vec3::Z,
                 -Vec3::Y,
                 (h.x, h.z),
-                room.ceiling_color,
+                room.ceiling_colour,
             ),
             (
                 "wall_xmin",
@@ -200,7 +200,7 @@ pub fn export_scene(
                 Vec3::Z,
                 Vec3::X,
                 (h.y, h.z),
-                room.wall_color,
+                room.wall_colour,
             ),
             (
                 "wall_xmax",
@@ -209,7 +209,7 @@ pub fn export_scene(
                 Vec3::Y,
                 -Vec3::X,
                 (h.z, h.y),
-                room.wall_color,
+                room.wall_colour,
             ),
             (
                 "wall_zmin",
@@ -218,7 +218,7 @@ pub fn export_scene(
                 Vec3::Y,
                 Vec3::Z,
                 (h.x, h.y),
-                room.wall_color,
+                room.wall_colour,
             ),
             (
                 "wall_zmax",
@@ -227,10 +227,10 @@ pub fn export_scene(
                 Vec3::X,
                 -Vec3::Z,
                 (h.y, h.x),
-                room.wall_color,
+                room.wall_colour,
             ),
         ];
-        for (id, center, u, v, n, half, color) in walls {
+        for (id, center, u, v, n, half, colour) in walls {
             debug_assert!((u.cross(v) - n).length() < 1e-6);
             let p = Placement {
                 center,
@@ -239,7 +239,7 @@ pub fn export_scene(
                 n,
                 half,
             };
-            rectangle(&mut xml, id, &p, &diffuse(color));
+            rectangle(&mut xml, id, &p, &diffuse(colour));
         }
     }
     if let Some(table) = &scene.table {
@@ -253,7 +253,7 @@ pub fn export_scene(
             xml,
             "  <shape type=\"cube\" id=\"table\">\n    <transform name=\"to_world\">{}</transform>\n    {}\n  </shape>",
             matrix(Vec3::X * half.x, Vec3::Y * half.y, Vec3::Z * half.z, center),
-            diffuse(table.color)
+            diffuse(table.colour)
         );
     }
 
@@ -266,17 +266,17 @@ pub fn export_scene(
         "  <shape type=\"disk\" id=\"mirror\">\n    <transform name=\"to_world\">{}</transform>\n    <bsdf type=\"twosided\">\n      <bsdf type=\"conductor\"><string name=\"material\" value=\"none\"/><rgb name=\"specular_reflectance\" value=\"{}\"/></bsdf>\n      {}\n    </bsdf>\n  </shape>",
         matrix(t * m.radius, b * m.radius, n, m.center),
         rgb(m.reflectance),
-        diffuse_one_sided(m.back_color)
+        diffuse_one_sided(m.back_colour)
     );
     let mut frame_ply = None;
     if let Some(frame) = &m.frame {
         let ring = frame_ring(m.center, n, m.radius, frame.width);
         let path = out_dir.join("frame.ply");
-        ring.write_ply(&path, PlyColors::LinearFloat)?;
+        ring.write_ply(&path, PlyColours::LinearFloat)?;
         let _ = writeln!(
             xml,
             "  <shape type=\"ply\" id=\"mirror_frame\">\n    <string name=\"filename\" value=\"frame.ply\"/>\n    <boolean name=\"face_normals\" value=\"true\"/>\n    {}\n  </shape>",
-            diffuse(frame.color)
+            diffuse(frame.colour)
         );
         frame_ply = Some(path);
     }
@@ -308,8 +308,8 @@ pub fn export_scene(
     let mut mesh_ply = None;
     if let Some(mesh) = mesh {
         let path = out_dir.join("mesh.ply");
-        mesh.write_ply(&path, PlyColors::LinearFloat)?;
-        let bsdf = if mesh.colors.is_some() {
+        mesh.write_ply(&path, PlyColours::LinearFloat)?;
+        let bsdf = if mesh.colours.is_some() {
             "<bsdf type=\"twosided\"><bsdf type=\"diffuse\"><texture type=\"mesh_attribute\" name=\"reflectance\"><string name=\"name\" value=\"vertex_color\"/></texture></bsdf></bsdf>".to_string()
         } else {
             diffuse(options.uncoloured_albedo)

@@ -307,7 +307,7 @@ pub fn compare_views(
 /// The linear albedo our renderer gives a mesh without colours.
 pub fn uncoloured_linear(settings: &RenderSettings) -> [f32; 3] {
     settings
-        .default_object_color
+        .default_object_colour
         .map(scenes::mesh::srgb_to_linear)
 }
 

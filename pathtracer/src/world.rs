@@ -59,7 +59,7 @@ pub struct Shading {
 pub struct WorldOptions {
     pub mirror_coating: MirrorCoating,
     /// sRGB colour of a mesh without vertex colours.
-    pub default_object_color: [f32; 3],
+    pub default_object_colour: [f32; 3],
     /// Spawned rays start this far (relative to 1 + the largest coordinate) off the surface
     /// (Mitsuba: [`RAY_EPSILON`]).
     pub ray_offset: f32,
@@ -82,7 +82,7 @@ pub struct World {
     mirror_reflectance: Vec3,
     mirror_eta_k: Option<(Vec3, Vec3)>,
     mirror_back: Vec3,
-    frame_color: Vec3,
+    frame_colour: Vec3,
     pub lights: LightSet,
     ray_offset: f32,
 }
@@ -98,9 +98,9 @@ impl World {
         let face_normals = (0..mesh.triangle_count())
             .map(|i| mesh.face_normal(i).normalize_or_zero())
             .collect();
-        let srgb = match &mesh.colors {
+        let srgb = match &mesh.colours {
             Some(c) => c.iter().map(|c| c.map(|x| x.clamp(0.0, 1.0))).collect(),
-            None => vec![options.default_object_color; mesh.vertex_count()],
+            None => vec![options.default_object_colour; mesh.vertex_count()],
         };
         let linear = srgb
             .iter()
@@ -110,9 +110,9 @@ impl World {
         let room = scene.room.as_ref().map(|r| {
             let albedo = std::array::from_fn(|f| {
                 v3(match f {
-                    2 => r.floor_color,
-                    3 => r.ceiling_color,
-                    _ => r.wall_color,
+                    2 => r.floor_colour,
+                    3 => r.ceiling_colour,
+                    _ => r.wall_colour,
                 })
             });
             (
@@ -131,7 +131,7 @@ impl World {
                     min,
                     max: t.top_center + half,
                 },
-                v3(t.color),
+                v3(t.colour),
             )
         });
         let mut lights = Vec::new();
@@ -152,10 +152,10 @@ impl World {
             |(min, max)| AaBox { min, max },
         );
         let m = &scene.mirror;
-        let (frame_width, frame_color) = m
+        let (frame_width, frame_colour) = m
             .frame
             .as_ref()
-            .map_or((0.0, [0.0; 3]), |f| (f.width, f.color));
+            .map_or((0.0, [0.0; 3]), |f| (f.width, f.colour));
         World {
             accel,
             positions: mesh.positions.clone(),
@@ -175,8 +175,8 @@ impl World {
             },
             mirror_reflectance: v3(m.reflectance),
             mirror_eta_k: options.mirror_coating.eta_k(),
-            mirror_back: v3(m.back_color),
-            frame_color: v3(frame_color),
+            mirror_back: v3(m.back_colour),
+            frame_colour: v3(frame_colour),
             lights: LightSet::new(lights, scene.environment.as_ref().map(|e| v3(e.radiance))),
             ray_offset: options.ray_offset,
         }
@@ -318,7 +318,7 @@ impl World {
                 light: None,
             },
             Surface::Mirror(DiskPart::Frame) => Shading {
-                bsdf: Bsdf::Diffuse(self.frame_color),
+                bsdf: Bsdf::Diffuse(self.frame_colour),
                 light: None,
             },
             Surface::Room(f) => Shading {

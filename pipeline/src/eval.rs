@@ -197,13 +197,13 @@ pub fn evaluate(
             tag,
             &aovs.albedo,
             &t.mask,
-            &t.color,
+            &t.colour,
             aovs.width,
             aovs.height,
         )
         .map_err(|e| anyhow::anyhow!("{}: {e}", v.exr.display()))?;
         let mut m = s.to_view_metrics(v.angle, v.elevation_deg, v.azimuth_deg, &v.view);
-        if mesh.colors.is_none() {
+        if mesh.colours.is_none() {
             m.cs = None;
         }
         scored.push(m);

@@ -97,7 +97,7 @@ pub fn verify(
     let eval_mesh = if opts.fit {
         let fitted = pathtracer::fit_mesh(&mesh, &scene.object);
         let p = opts.out_dir.join("fitted.ply");
-        fitted.write_ply(&p, scenes::PlyColors::SrgbUchar)?;
+        fitted.write_ply(&p, scenes::PlyColours::SrgbUchar)?;
         p
     } else {
         mesh_path.to_path_buf()

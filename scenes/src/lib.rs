@@ -31,10 +31,10 @@ pub use camera::{Camera, Projection, Ray};
 pub use checks::{check_scene, CheckReport, Warning};
 pub use error::SceneError;
 pub use geometry::{reflect_direction, reflect_point, MirrorPlane};
-pub use mesh::{PlyColors, TriangleMesh};
+pub use mesh::{PlyColours, TriangleMesh};
 pub use mesh_io::{read_mesh, MeshError};
 pub use scene::{
-    Environment, Light, Mirror, MirrorFrame, ObjectVolume, RenderSettings, Room, Scene, Table,
+    Environment, Light, Mirror, MirrorFrame, ObjectVolume, RenderDefaults, Room, Scene, Table,
     Viewer,
 };
 pub use views::{View, ViewKind, ViewSet};

@@ -10,14 +10,14 @@ use std::path::Path;
 pub struct TriangleMesh {
     pub positions: Vec<Vec3>,
     /// Per-vertex colour, sRGB-encoded, in [0, 1]; `None` for an uncoloured mesh.
-    pub colors: Option<Vec<[f32; 3]>>,
+    pub colours: Option<Vec<[f32; 3]>>,
     /// Counter-clockwise seen from outside (outward normals by the right-hand rule).
     pub triangles: Vec<[u32; 3]>,
 }
 
 /// How vertex colours are stored in a written PLY file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PlyColors {
+pub enum PlyColours {
     /// `uchar red, green, blue`, sRGB-encoded 0–255: what slicers and viewers expect.
     SrgbUchar,
     /// `float r, g, b`, decoded to linear: what Mitsuba 3 reads as `vertex_color` without
@@ -124,15 +124,18 @@ impl TriangleMesh {
                 t
             ));
         }
-        if let Some(colors) = &self.colors {
-            if colors.len() != self.positions.len() {
+        if let Some(colours) = &self.colours {
+            if colours.len() != self.positions.len() {
                 return Err(format!(
                     "{} colours for {} vertices",
-                    colors.len(),
+                    colours.len(),
                     self.positions.len()
                 ));
             }
-            if let Some(i) = colors.iter().position(|c| !c.iter().all(|x| x.is_finite())) {
+            if let Some(i) = colours
+                .iter()
+                .position(|c| !c.iter().all(|x| x.is_finite()))
+            {
                 return Err(format!("vertex {i} has a non-finite colour"));
             }
         }
@@ -142,19 +145,19 @@ impl TriangleMesh {
     /// Writes a binary little-endian PLY with float positions, optional vertex colours and
     /// `uint` vertex indices. Written directly rather than through a PLY crate's generic
     /// property maps: the layout is fixed, and streaming it keeps memory flat for big meshes.
-    pub fn write_ply(&self, path: &Path, colors: PlyColors) -> io::Result<()> {
-        crate::atomic::write_with(path, |w| self.write_ply_to(w, colors))
+    pub fn write_ply(&self, path: &Path, colours: PlyColours) -> io::Result<()> {
+        crate::atomic::write_with(path, |w| self.write_ply_to(w, colours))
     }
 
-    pub fn write_ply_to(&self, w: &mut dyn Write, colors: PlyColors) -> io::Result<()> {
+    pub fn write_ply_to(&self, w: &mut dyn Write, colours: PlyColours) -> io::Result<()> {
         let mut header = String::from("ply\nformat binary_little_endian 1.0\ncomment mia\n");
         header.push_str(&format!("element vertex {}\n", self.positions.len()));
         header.push_str("property float x\nproperty float y\nproperty float z\n");
-        if self.colors.is_some() {
-            match colors {
-                PlyColors::SrgbUchar => header
+        if self.colours.is_some() {
+            match colours {
+                PlyColours::SrgbUchar => header
                     .push_str("property uchar red\nproperty uchar green\nproperty uchar blue\n"),
-                PlyColors::LinearFloat => {
+                PlyColours::LinearFloat => {
                     header.push_str("property float r\nproperty float g\nproperty float b\n")
                 }
             }
@@ -166,12 +169,12 @@ impl TriangleMesh {
             for x in p.to_array() {
                 w.write_all(&x.to_le_bytes())?;
             }
-            if let Some(c) = &self.colors {
-                match colors {
-                    PlyColors::SrgbUchar => {
+            if let Some(c) = &self.colours {
+                match colours {
+                    PlyColours::SrgbUchar => {
                         w.write_all(&c[i].map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8))?
                     }
-                    PlyColors::LinearFloat => {
+                    PlyColours::LinearFloat => {
                         for x in c[i] {
                             w.write_all(&srgb_to_linear(x.clamp(0.0, 1.0)).to_le_bytes())?;
                         }
@@ -201,7 +204,7 @@ impl TriangleMesh {
             self.triangles.len()
         )?;
         for (i, p) in self.positions.iter().enumerate() {
-            match &self.colors {
+            match &self.colours {
                 Some(c) => writeln!(
                     w,
                     "v {} {} {} {:.4} {:.4} {:.4}",
@@ -217,7 +220,7 @@ impl TriangleMesh {
     }
 
     /// An axis-aligned box as 12 outward-facing triangles (for tests and fixtures).
-    pub fn cuboid(min: Vec3, max: Vec3, color: Option<[f32; 3]>) -> TriangleMesh {
+    pub fn cuboid(min: Vec3, max: Vec3, colour: Option<[f32; 3]>) -> TriangleMesh {
         let positions: Vec<Vec3> = (0..8)
             .map(|i| {
                 Vec3::new(
@@ -241,7 +244,7 @@ impl TriangleMesh {
             .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
             .collect();
         TriangleMesh {
-            colors: color.map(|c| vec![c; positions.len()]),
+            colours: colour.map(|c| vec![c; positions.len()]),
             positions,
             triangles,
         }
@@ -278,7 +281,7 @@ mod tests {
     fn ply_layout_has_expected_size() {
         let m = TriangleMesh::cuboid(Vec3::ZERO, Vec3::ONE, Some([0.5, 0.25, 1.0]));
         let mut buf = Vec::new();
-        m.write_ply_to(&mut buf, PlyColors::SrgbUchar).unwrap();
+        m.write_ply_to(&mut buf, PlyColours::SrgbUchar).unwrap();
         let header_end = buf.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
         assert_eq!(buf.len() - header_end, 8 * (12 + 3) + 12 * 13);
         let mut obj = Vec::new();

@@ -74,7 +74,7 @@ pub fn read_mesh(path: &Path) -> Result<TriangleMesh, MeshError> {
 
 /// How a colour property is stored, which decides how it is converted to sRGB in [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum ColorEncoding {
+enum ColourEncoding {
     /// Integer sRGB divided by this maximum.
     Integer(f32),
     /// Float sRGB in [0, 1].
@@ -89,7 +89,7 @@ struct PlyVertex {
     seen: u8,
     c: [f32; 3],
     c_seen: u8,
-    encoding: Option<ColorEncoding>,
+    encoding: Option<ColourEncoding>,
 }
 
 fn scalar(p: &Property) -> Option<(f64, Option<f32>)> {
@@ -140,9 +140,9 @@ impl PropertyAccess for PlyVertex {
         match scalar(&property) {
             Some((v, max)) => {
                 let encoding = match (max, long_name) {
-                    (Some(m), _) => ColorEncoding::Integer(m),
-                    (None, true) => ColorEncoding::SrgbFloat,
-                    (None, false) => ColorEncoding::LinearFloat,
+                    (Some(m), _) => ColourEncoding::Integer(m),
+                    (None, true) => ColourEncoding::SrgbFloat,
+                    (None, false) => ColourEncoding::LinearFloat,
                 };
                 self.encoding = Some(encoding);
                 self.c[channel] = v as f32;
@@ -245,7 +245,7 @@ pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh,
 
     let mut positions = Vec::with_capacity(vertices.len());
     let first_encoding = vertices.first().and_then(|v| v.encoding);
-    let mut colors = first_encoding.map(|_| Vec::with_capacity(vertices.len()));
+    let mut colours = first_encoding.map(|_| Vec::with_capacity(vertices.len()));
     for (i, v) in vertices.iter().enumerate() {
         if v.seen != 0b111 {
             return Err(malformed(
@@ -254,17 +254,17 @@ pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh,
             ));
         }
         positions.push(Vec3::new(v.p[0] as f32, v.p[1] as f32, v.p[2] as f32));
-        if let (Some(colors), Some(encoding)) = (&mut colors, first_encoding) {
+        if let (Some(colours), Some(encoding)) = (&mut colours, first_encoding) {
             if v.c_seen != 0b111 {
                 return Err(malformed(
                     path,
                     format!("vertex {i} has only some of its colour channels"),
                 ));
             }
-            colors.push(v.c.map(|x| match encoding {
-                ColorEncoding::Integer(max) => x / max,
-                ColorEncoding::SrgbFloat => x,
-                ColorEncoding::LinearFloat => linear_to_srgb(x),
+            colours.push(v.c.map(|x| match encoding {
+                ColourEncoding::Integer(max) => x / max,
+                ColourEncoding::SrgbFloat => x,
+                ColourEncoding::LinearFloat => linear_to_srgb(x),
             }));
         }
     }
@@ -303,7 +303,7 @@ pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh,
     }
     Ok(TriangleMesh {
         positions,
-        colors,
+        colours,
         triangles,
     })
 }
@@ -322,7 +322,7 @@ pub fn read_obj_from<R: BufRead>(source: &mut R, path: &Path) -> Result<Triangle
     .map_err(|e| malformed(path, format!("malformed OBJ file: {e}")))?;
     let mut mesh = TriangleMesh::default();
     let any_colour = models.iter().any(|m| !m.mesh.vertex_color.is_empty());
-    let mut colors = Vec::new();
+    let mut colours = Vec::new();
     for model in &models {
         let m = &model.mesh;
         let offset = mesh.positions.len() as u32;
@@ -342,7 +342,7 @@ pub fn read_obj_from<R: BufRead>(source: &mut R, path: &Path) -> Result<Triangle
                     ),
                 ));
             }
-            colors.extend(m.vertex_color.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+            colours.extend(m.vertex_color.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
         }
         if m.indices.len() % 3 != 0 {
             return Err(malformed(
@@ -362,7 +362,7 @@ pub fn read_obj_from<R: BufRead>(source: &mut R, path: &Path) -> Result<Triangle
         }
     }
     if any_colour {
-        mesh.colors = Some(colors);
+        mesh.colours = Some(colours);
     }
     Ok(mesh)
 }
@@ -370,7 +370,7 @@ pub fn read_obj_from<R: BufRead>(source: &mut R, path: &Path) -> Result<Triangle
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::PlyColors;
+    use crate::mesh::PlyColours;
 
     fn sample_mesh() -> TriangleMesh {
         let mut m = TriangleMesh::cuboid(
@@ -379,7 +379,7 @@ mod tests {
             Some([0.2, 0.4, 0.6]),
         );
         // Distinct colours per vertex, on the uchar grid so 8-bit storage is exact.
-        m.colors = Some(
+        m.colours = Some(
             (0..m.positions.len())
                 .map(|i| {
                     [
@@ -400,7 +400,7 @@ mod tests {
             let (ta, tb) = (a.triangle(i), b.triangle(i));
             for k in 0..3 {
                 assert!((ta[k] - tb[k]).length() < 1e-6, "triangle {i} corner {k}");
-                if let (Some(ca), Some(cb)) = (&a.colors, &b.colors) {
+                if let (Some(ca), Some(cb)) = (&a.colours, &b.colours) {
                     let (ca, cb) = (
                         ca[a.triangles[i][k] as usize],
                         cb[b.triangles[i][k] as usize],
@@ -411,7 +411,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(a.colors.is_some(), b.colors.is_some());
+        assert_eq!(a.colours.is_some(), b.colours.is_some());
     }
 
     #[test]
@@ -419,14 +419,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let m = sample_mesh();
         let p = dir.path().join("m.ply");
-        m.write_ply(&p, PlyColors::SrgbUchar).unwrap();
+        m.write_ply(&p, PlyColours::SrgbUchar).unwrap();
         let back = read_mesh(&p).unwrap();
         assert_eq!(back.positions, m.positions);
         assert_eq!(back.triangles, m.triangles);
         assert_same_geometry(&m, &back, 1e-6);
 
         let p = dir.path().join("lin.PLY");
-        m.write_ply(&p, PlyColors::LinearFloat).unwrap();
+        m.write_ply(&p, PlyColours::LinearFloat).unwrap();
         let back = read_mesh(&p).unwrap();
         assert_same_geometry(&m, &back, 1e-5);
     }
@@ -442,10 +442,10 @@ mod tests {
         assert_same_geometry(&m, &back, 6e-5);
 
         let mut plain = m.clone();
-        plain.colors = None;
+        plain.colours = None;
         plain.write_obj(&p).unwrap();
         let back = read_mesh(&p).unwrap();
-        assert!(back.colors.is_none());
+        assert!(back.colours.is_none());
         assert_same_geometry(&plain, &back, 0.0);
     }
 
@@ -457,7 +457,7 @@ mod tests {
                      0 0 0 1 0 0\n1 0 0 0 1 0\n1 1 0 0 0 1\n0 1 0 0.5 0.5 0.5\n4 0 1 2 3\n";
         let m = read_ply_from(ascii.as_bytes(), Path::new("a.ply")).unwrap();
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
-        assert_eq!(m.colors.as_ref().unwrap()[3], [0.5, 0.5, 0.5]);
+        assert_eq!(m.colours.as_ref().unwrap()[3], [0.5, 0.5, 0.5]);
 
         let mut be = b"ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\n\
 property float y\nproperty float z\nelement face 1\nproperty list uchar uint vertex_indices\nend_header\n"
@@ -473,7 +473,7 @@ property float y\nproperty float z\nelement face 1\nproperty list uchar uint ver
         }
         let m = read_ply_from(&be[..], Path::new("b.ply")).unwrap();
         assert_eq!(m.positions[2], Vec3::new(0.0, 2.0, 0.0));
-        assert!(m.colors.is_none());
+        assert!(m.colours.is_none());
         assert_eq!(m.triangles, vec![[0, 1, 2]]);
     }
 
@@ -490,7 +490,7 @@ property float y\nproperty float z\nelement face 1\nproperty list uchar uint ver
     fn bad_files_are_refused_with_reasons() {
         let m = sample_mesh();
         let mut buf = Vec::new();
-        m.write_ply_to(&mut buf, PlyColors::SrgbUchar).unwrap();
+        m.write_ply_to(&mut buf, PlyColours::SrgbUchar).unwrap();
         let e = err_of("cut.ply", &buf[..buf.len() - 7]);
         assert!(e.contains("truncated"), "{e}");
         let e = err_of(
@@ -509,7 +509,7 @@ property float y\nproperty float z\nelement face 1\nproperty list uchar uint ver
         let mut nan = sample_mesh();
         nan.positions[1].x = f32::NAN;
         let mut buf = Vec::new();
-        nan.write_ply_to(&mut buf, PlyColors::SrgbUchar).unwrap();
+        nan.write_ply_to(&mut buf, PlyColours::SrgbUchar).unwrap();
         let e = err_of("nan.ply", &buf);
         assert!(e.contains("vertex 1") && e.contains("non-finite"), "{e}");
         let empty = "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n\

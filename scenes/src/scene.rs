@@ -51,7 +51,8 @@ pub struct Mirror {
     pub reflectance: [f32; 3],
     /// Diffuse colour of the mirror's back side (linear RGB), default near black.
     #[serde(default = "default_black")]
-    pub back_color: [f32; 3],
+    #[serde(rename = "back_color")]
+    pub back_colour: [f32; 3],
     /// Optional diffuse ring around the disk.
     #[serde(default)]
     pub frame: Option<MirrorFrame>,
@@ -63,7 +64,8 @@ pub struct MirrorFrame {
     /// Width of the ring outside the reflecting disk, metres.
     pub width: f32,
     /// Diffuse colour (linear RGB).
-    pub color: [f32; 3],
+    #[serde(rename = "color")]
+    pub colour: [f32; 3],
 }
 
 /// The design volume: a cube of side `extent` centred at `center`.
@@ -127,11 +129,14 @@ pub struct Room {
     pub min: Vec3,
     pub max: Vec3,
     #[serde(default = "default_grey")]
-    pub floor_color: [f32; 3],
+    #[serde(rename = "floor_color")]
+    pub floor_colour: [f32; 3],
     #[serde(default = "default_grey")]
-    pub wall_color: [f32; 3],
+    #[serde(rename = "wall_color")]
+    pub wall_colour: [f32; 3],
     #[serde(default = "default_grey")]
-    pub ceiling_color: [f32; 3],
+    #[serde(rename = "ceiling_color")]
+    pub ceiling_colour: [f32; 3],
 }
 
 /// A table: a box whose top face is centred at `top_center`.
@@ -144,7 +149,8 @@ pub struct Table {
     /// Thickness of the top slab, metres.
     #[serde(default = "default_thickness")]
     pub thickness: f32,
-    pub color: [f32; 3],
+    #[serde(rename = "color")]
+    pub colour: [f32; 3],
 }
 
 /// A one-sided rectangular area light.
@@ -204,7 +210,7 @@ pub struct Environment {
 /// Defaults for renders of this scene; the command line overrides them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RenderSettings {
+pub struct RenderDefaults {
     /// Samples per pixel.
     #[serde(default = "default_spp")]
     pub spp: u32,
@@ -219,9 +225,9 @@ pub struct RenderSettings {
     pub exposure: Option<f32>,
 }
 
-impl Default for RenderSettings {
+impl Default for RenderDefaults {
     fn default() -> Self {
-        RenderSettings {
+        RenderDefaults {
             spp: default_spp(),
             max_depth: default_max_depth(),
             seed: 0,
@@ -248,7 +254,7 @@ pub struct Scene {
     #[serde(default)]
     pub environment: Option<Environment>,
     #[serde(default)]
-    pub render: RenderSettings,
+    pub render: RenderDefaults,
     /// The file the scene was loaded from (not part of the file format).
     #[serde(skip)]
     pub source: Option<PathBuf>,
@@ -317,10 +323,10 @@ impl Scene {
         v.direction("mirror.normal", m.normal);
         v.positive("mirror.radius", m.radius);
         v.colour("mirror.reflectance", m.reflectance, true);
-        v.colour("mirror.back_color", m.back_color, true);
+        v.colour("mirror.back_color", m.back_colour, true);
         if let Some(f) = &m.frame {
             v.positive("mirror.frame.width", f.width);
-            v.colour("mirror.frame.color", f.color, true);
+            v.colour("mirror.frame.color", f.colour, true);
         }
 
         let o = &self.object;
@@ -392,16 +398,16 @@ impl Scene {
                     ),
                 );
             }
-            v.colour("room.floor_color", r.floor_color, true);
-            v.colour("room.wall_color", r.wall_color, true);
-            v.colour("room.ceiling_color", r.ceiling_color, true);
+            v.colour("room.floor_color", r.floor_colour, true);
+            v.colour("room.wall_color", r.wall_colour, true);
+            v.colour("room.ceiling_color", r.ceiling_colour, true);
         }
         if let Some(t) = &self.table {
             v.vec3("table.top_center", t.top_center);
             v.positive("table.size", t.size[0]);
             v.positive("table.size", t.size[1]);
             v.positive("table.thickness", t.thickness);
-            v.colour("table.color", t.color, true);
+            v.colour("table.color", t.colour, true);
         }
         for (i, l) in self.lights.iter().enumerate() {
             let p = format!("lights[{i}]");

@@ -34,7 +34,7 @@ pub fn target_from_alpha(alpha: &[f32], w: u32, h: u32, colour: [f32; 3], name: 
     Target {
         width: w,
         height: h,
-        color: vec![colour; mask.len()],
+        colour: vec![colour; mask.len()],
         foreground_fraction: count as f32 / mask.len() as f32,
         mask,
         source_size: (w, h),
