@@ -13,6 +13,8 @@
 //! - [`checks`]: mirror-size and self-occlusion checks, reported as warnings with numbers.
 //! - [`mesh`]: the triangle mesh every stage exchanges, with PLY/OBJ writers.
 //! - [`mesh_io`]: reading PLY (ASCII/binary) and OBJ meshes, with errors naming the file.
+//! - [`silhouette`]: which pixels of the direct or mirror view see a mesh (the tag AOVs, by
+//!   rasterisation).
 //! - [`atomic`]: write output files under a temporary name, then rename.
 
 pub mod angles;
@@ -24,6 +26,7 @@ pub mod geometry;
 pub mod mesh;
 pub mod mesh_io;
 pub mod scene;
+pub mod silhouette;
 pub mod views;
 
 pub use angles::{sample_angles, ViewerAngle};
@@ -37,4 +40,5 @@ pub use scene::{
     Environment, Light, Mirror, MirrorFrame, ObjectVolume, RenderDefaults, Room, Scene, Table,
     Viewer,
 };
+pub use silhouette::mesh_silhouette;
 pub use views::{View, ViewKind, ViewSet};

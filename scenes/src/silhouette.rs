@@ -1,0 +1,160 @@
+//! Which pixels of a view see a mesh: the path tracer's tag AOVs (DESIGN.md §5), computed by
+//! rasterising the mesh at pixel centres instead of path tracing it.
+//!
+//! The direct view sees the mesh where a camera ray through the pixel centre meets it. The
+//! mirror view sees it where the camera ray meets the mirror *disk* (not the infinite plane),
+//! is not blocked by the real object on its way there, and its reflection meets the mesh:
+//! the same three conditions as `tag.mirror`. Measured against the path tracer's tags
+//! (`tag > 0.5`, 16 jittered samples per pixel) the masks differ only on edge pixels.
+//!
+//! A rasteriser rather than a ray caster: the union of the projected triangles is all a
+//! mask needs (no depth order), and one pass over the triangles is cheaper than a BVH.
+
+use crate::camera::Camera;
+use crate::mesh::TriangleMesh;
+use crate::{Scene, ViewKind, ViewerAngle};
+use glam::Vec3;
+
+/// The mask of `kind` (direct or mirror; the hero view has no mask) at `angle`, `width` ×
+/// `height` pixels, row-major with row 0 at the top: true where the view sees `mesh`.
+pub fn mesh_silhouette(
+    scene: &Scene,
+    mesh: &TriangleMesh,
+    angle: &ViewerAngle,
+    kind: ViewKind,
+    width: u32,
+    height: u32,
+) -> Vec<bool> {
+    let sized = |mut c: Camera| {
+        c.width = width;
+        c.height = height;
+        c
+    };
+    match kind {
+        ViewKind::Direct | ViewKind::Hero => {
+            let camera = sized(scene.direct_camera(angle));
+            rasterise(&camera, mesh, |p| p)
+        }
+        ViewKind::Mirror => {
+            let camera = sized(scene.mirror_camera(angle));
+            let plane = scene.mirror_plane();
+            let reflected = rasterise(&camera, mesh, |p| plane.reflect_point(p));
+            let blocked = rasterise(&camera, mesh, |p| p);
+            let mut mask = reflected;
+            for (i, seen) in mask.iter_mut().enumerate() {
+                if !*seen {
+                    continue;
+                }
+                let (x, y) = (i as u32 % width, i as u32 / width);
+                let ray = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+                let on_disk = plane
+                    .intersect_plane(ray.origin, ray.dir)
+                    .is_some_and(|t| (ray.at(t) - plane.center).length() <= plane.radius);
+                *seen = on_disk && !blocked[i];
+            }
+            mask
+        }
+    }
+}
+
+/// Marks every pixel whose centre lies inside a triangle of `mesh` after `place` (the mirror
+/// reflection, or none) and the camera's projection.
+fn rasterise(camera: &Camera, mesh: &TriangleMesh, place: impl Fn(Vec3) -> Vec3) -> Vec<bool> {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let mut mask = vec![false; w * h];
+    let projected: Vec<Option<(f32, f32)>> = mesh
+        .positions
+        .iter()
+        .map(|&p| camera.project(place(p)))
+        .collect();
+    for tri in &mesh.triangles {
+        let [Some(a), Some(b), Some(c)] = tri.map(|v| projected[v as usize]) else {
+            continue;
+        };
+        let area = edge(a, b, c);
+        if area == 0.0 {
+            continue;
+        }
+        let x0 = (a.0.min(b.0).min(c.0) - 0.5).ceil().max(0.0) as usize;
+        let y0 = (a.1.min(b.1).min(c.1) - 0.5).ceil().max(0.0) as usize;
+        let x1 = ((a.0.max(b.0).max(c.0) - 0.5).floor() as isize).min(w as isize - 1);
+        let y1 = ((a.1.max(b.1).max(c.1) - 0.5).floor() as isize).min(h as isize - 1);
+        if x1 < x0 as isize || y1 < y0 as isize {
+            continue;
+        }
+        for y in y0..=y1 as usize {
+            for x in x0..=x1 as usize {
+                let p = (x as f32 + 0.5, y as f32 + 0.5);
+                let (e0, e1, e2) = (edge(b, c, p), edge(c, a, p), edge(a, b, p));
+                // Either winding: the union of triangles needs no facing test.
+                let inside = if area > 0.0 {
+                    e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0
+                } else {
+                    e0 <= 0.0 && e1 <= 0.0 && e2 <= 0.0
+                };
+                if inside {
+                    mask[y * w + x] = true;
+                }
+            }
+        }
+    }
+    mask
+}
+
+fn edge(a: (f32, f32), b: (f32, f32), p: (f32, f32)) -> f32 {
+    (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::angles::centre_angle;
+
+    fn scene() -> Scene {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/desk_mirror.toml");
+        Scene::load(std::path::Path::new(path)).unwrap()
+    }
+
+    #[test]
+    fn a_cube_covers_its_projected_square_in_the_direct_view() {
+        let s = scene();
+        let o = s.object.center;
+        let half = 0.01;
+        let cube = TriangleMesh::cuboid(o - Vec3::splat(half), o + Vec3::splat(half), None);
+        let angle = centre_angle(&s.viewer);
+        let mask = mesh_silhouette(&s, &cube, &angle, ViewKind::Direct, 64, 64);
+        let cam = {
+            let mut c = s.direct_camera(&angle);
+            c.width = 64;
+            c.height = 64;
+            c
+        };
+        // The centre of the cube's projection is covered; a pixel far outside is not.
+        let (cx, cy) = cam.project(o).unwrap();
+        assert!(mask[cy as usize * 64 + cx as usize]);
+        assert!(!mask[0]);
+        // A 2 cm cube seen from 0.5 m in an 8 cm frame covers roughly (2/8)² of 64² pixels
+        // times the cube's projected area factor (1 to 1.7 for an oblique view).
+        let covered = mask.iter().filter(|&&m| m).count() as f32 / (64.0 * 64.0);
+        assert!((0.055..0.12).contains(&covered), "covered {covered}");
+    }
+
+    #[test]
+    fn the_mirror_view_needs_the_disk() {
+        let s = scene();
+        let o = s.object.center;
+        let cube = TriangleMesh::cuboid(o - Vec3::splat(0.01), o + Vec3::splat(0.01), None);
+        let angle = centre_angle(&s.viewer);
+        let seen = mesh_silhouette(&s, &cube, &angle, ViewKind::Mirror, 64, 64);
+        assert!(seen.iter().filter(|&&m| m).count() > 100);
+        let mut small = s.clone();
+        small.mirror.radius = 0.001;
+        let unseen = mesh_silhouette(&small, &cube, &angle, ViewKind::Mirror, 64, 64);
+        // A 1 mm disk shows at most the pixel or two whose rays meet it.
+        let (a, b) = (
+            seen.iter().filter(|&&m| m).count(),
+            unseen.iter().filter(|&&m| m).count(),
+        );
+        assert!(b <= 4, "{b} of {a} pixels still seen in a 1 mm mirror");
+    }
+}
