@@ -2,37 +2,8 @@
 
 use std::path::PathBuf;
 
-#[derive(Debug, thiserror::Error)]
-pub enum TargetError {
-    #[error("{path}: cannot read image: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{path}: not a readable PNG/JPEG/WebP image (corrupt or unsupported): {message}")]
-    Decode { path: PathBuf, message: String },
-    #[error("{path}: the image is {width}×{height} pixels; it needs at least one pixel")]
-    Size {
-        path: PathBuf,
-        width: u32,
-        height: u32,
-    },
-    #[error("{path}: the foreground is empty ({how}); draw the shape on a plain background or use transparency")]
-    Empty { path: PathBuf, how: String },
-    #[error("{path}: the foreground fills {:.1}% of the image ({how}); nothing is left to carve — use a plain background or transparency", fraction * 100.0)]
-    Full {
-        path: PathBuf,
-        fraction: f32,
-        how: String,
-    },
-    #[error("{path}: the foreground covers no pixel at {width}×{height} once fitted into the view frame (it is too thin or too small)")]
-    TooSmall {
-        path: PathBuf,
-        width: u32,
-        height: u32,
-    },
-}
+/// Target loading errors have one owner, `formats::target`.
+pub use formats::target::TargetError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum DesignError {
