@@ -92,7 +92,7 @@ fn report_opens_in_headless_chromium_with_all_images_and_no_errors() {
     };
     let records = write_bench(&bench, &spec).unwrap();
     // One earlier night with a clearly better Full SS, so the history section and a flag show.
-    let tables = metrics::tables::build_tables(&records);
+    let tables = metrics::build_tables(&records);
     let mut past =
         reports::HistoryEntry::from_tables("2026-12-12T03:00:00Z", "abc", "quick", &tables);
     let ss = past.configs.get_mut("Full").unwrap().ss.as_mut().unwrap();

@@ -162,11 +162,7 @@ impl Aovs {
     }
 
     /// Writes the sRGB preview PNG, atomically.
-    pub fn write_png(
-        &self,
-        path: &Path,
-        exposure_stops: f32,
-    ) -> std::result::Result<(), AovError> {
+    pub fn write_png(&self, path: &Path, exposure_stops: f32) -> std::result::Result<(), AovError> {
         let img = image::RgbImage::from_raw(
             self.width as u32,
             self.height as u32,
@@ -216,7 +212,6 @@ pub fn read_aovs(path: &Path) -> std::result::Result<Aovs, AovError> {
     }
     Ok(aovs)
 }
-
 
 /// The tag and albedo of one view, as read by [`read_tag_albedo`].
 #[derive(Debug, Clone, PartialEq)]

@@ -195,7 +195,10 @@ pub enum ForegroundRule {
     Alpha { threshold: f32 },
     /// Opaque image: foreground where a channel differs from `background` (the border's
     /// median colour) by more than `tolerance`, in sRGB units in [0, 1].
-    BorderColour { background: [f32; 3], tolerance: f32 },
+    BorderColour {
+        background: [f32; 3],
+        tolerance: f32,
+    },
 }
 
 impl ForegroundRule {
@@ -222,7 +225,12 @@ impl ForegroundRule {
             ForegroundRule::BorderColour {
                 background,
                 tolerance,
-            } => (0..3).map(|k| (p[k] - background[k]).abs()).fold(0.0, f32::max) > tolerance,
+            } => {
+                (0..3)
+                    .map(|k| (p[k] - background[k]).abs())
+                    .fold(0.0, f32::max)
+                    > tolerance
+            }
         }
     }
 

@@ -8,6 +8,12 @@
 //! colour and SS measures shape. `None` when `P ∩ T` is empty: there is nothing to compare,
 //! and 0 would wrongly read as a perfect colour.
 
+/// Sum over RGB of the absolute difference of two colours (divide by 3 for the pixel's
+/// error); the per-pixel term of [`colour_error`], also drawn by the reports' error maps.
+pub fn colour_difference(a: [f32; 3], b: [f32; 3]) -> f32 {
+    (a[0] - b[0]).abs() + (a[1] - b[1]).abs() + (a[2] - b[2]).abs()
+}
+
 /// Mean absolute RGB difference over the pixels where both masks are set.
 pub fn colour_error(
     predicted: &[bool],
@@ -19,8 +25,7 @@ pub fn colour_error(
     let mut n = 0usize;
     for i in 0..predicted.len() {
         if predicted[i] && target[i] {
-            let (a, t) = (albedo[i], target_colour[i]);
-            let d = (a[0] - t[0]).abs() + (a[1] - t[1]).abs() + (a[2] - t[2]).abs();
+            let d = colour_difference(albedo[i], target_colour[i]);
             sum += f64::from(d) / 3.0;
             n += 1;
         }

@@ -18,4 +18,12 @@ pub enum MetricsError {
     InvalidMesh(String),
     #[error("{}: {message}", path.display())]
     File { path: PathBuf, message: String },
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot encode a record as JSON: {0}")]
+    Json(#[from] serde_json::Error),
 }

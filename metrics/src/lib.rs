@@ -1,35 +1,59 @@
 //! Metrics of mirror-illusion designs (DESIGN.md §6), the paper's tables (§7) and the benchmark
-//! image set. The crate reads plain buffers and meshes: it needs no renderer.
+//! image set. The crate reads plain buffers and meshes: it needs no renderer. It is the one
+//! owner of the mask metrics (IoU, colour error) and of the results record; every other crate
+//! calls these.
 //!
-//! - [`ss`], [`cs`], [`nl`]: shape score, colour error and noise level of one view; each
-//!   module's docs state its formula. [`view::evaluate_view`] computes all three from the
-//!   render's AOVs and the target.
-//! - [`edt`]: exact Euclidean distance transform (Felzenszwalb–Huttenlocher), used by NL.
-//! - [`sl`]: smooth level of a mesh; [`mod@printability`]: components, watertightness, volume,
-//!   area, bounding box, thinnest wall. [`topology`]: the edge adjacency both use.
-//! - [`stats`]: mean ± 95% confidence interval and the paired t-test (statrs).
-//! - [`results`]: the bench record format; [`tables`]: the paper's tables from records.
+//! Modules are private; this file is the table of contents and re-exports their API.
+//! - `ss`, `cs`, `nl`: shape score ([`shape_score`], [`mask_counts`], [`mask_above`]), colour
+//!   error ([`colour_error`], [`colour_difference`]) and noise level ([`noise_level`]) of one
+//!   view; each module's docs state its formula.
+//! - `view`: [`evaluate_view`] computes all three from the render's AOVs and the target;
+//!   [`MetricsConfig`] holds their thresholds.
+//! - `edt`: exact Euclidean distance transform (Felzenszwalb–Huttenlocher), used by NL.
+//! - `sl`: smooth level of a mesh; `printability`: components, watertightness, volume,
+//!   area, bounding box, thinnest wall. `topology`: the edge adjacency both use.
+//! - `stats`: [`MeanCi`], mean ± 95% confidence interval and the paired t-test (statrs).
+//! - `results`: the results record ([`BenchRecord`]) and its file `results.jsonl`: read,
+//!   load, append, merge.
+//! - `tables`: the paper's tables from records; `markdown`: their Markdown form.
 //! - [`dataset`]: the Mirror-2D-like benchmark set of image pairs (`mia dataset`).
 
-pub mod cs;
+mod cs;
+// A public namespace: `mia dataset` calls `metrics::dataset::{generate, DatasetConfig, ...}`
+// (it is moving to its own crate).
 pub mod dataset;
-pub mod edt;
-pub mod error;
-pub mod nl;
-pub mod printability;
-pub mod results;
-pub mod sl;
-pub mod ss;
-pub mod stats;
-pub mod tables;
-pub mod topology;
-pub mod view;
+mod edt;
+mod error;
+mod markdown;
+mod nl;
+mod printability;
+mod results;
+mod sl;
+mod ss;
+mod stats;
+mod tables;
+mod topology;
+mod view;
 
+pub use cs::{colour_difference, colour_error};
+pub use edt::{distance_transform, squared_distance_transform};
 pub use error::MetricsError;
-pub use printability::{printability, printability_with, PrintabilityConfig};
-pub use results::{BenchRecord, Printability, ViewMetrics};
-pub use sl::{smooth_level, SmoothLevel};
-pub use tables::{build_tables, read_results_jsonl, Tables};
+pub use nl::{noise_level, noise_level_from_distances, DEFAULT_TOLERANCE_PX};
+pub use printability::{
+    printability, printability_with, thinnest_wall_m, wall_thickness_samples, PrintabilityConfig,
+};
+pub use results::{
+    append_result, finished, load_results, merge_results, read_results_jsonl, write_results,
+    BenchRecord, Printability, ViewMetrics,
+};
+pub use sl::{smooth_level, smooth_level_of, SmoothLevel};
+pub use ss::{mask_above, mask_counts, shape_score, MaskCounts};
+pub use stats::{mean_ci, mean_ci_level, mean_sd, paired_t_test, MeanCi, CONFIDENCE};
+pub use tables::{
+    build_tables, normalize_config, paper_row, CategoryTable, PValues, PaperRow, TableRow, Tables,
+    ABLATION_CONFIGS, MAIN_CONFIGS, REFERENCE_CONFIG,
+};
+pub use topology::{Edge, Topology};
 pub use view::{
     evaluate_view, evaluate_view_with, summarize, MetricsConfig, ViewScores, ViewSummary,
 };

@@ -1,5 +1,5 @@
 //! Printability of a mesh (DESIGN.md §6), reported beside the four metrics and filled into
-//! [`crate::results::Printability`]:
+//! [`crate::Printability`]:
 //!
 //! - **components**: connected components of faces joined through shared vertices (after
 //!   welding bit-identical positions, [`crate::topology`]). A print should have one.

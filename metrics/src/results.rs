@@ -1,8 +1,14 @@
-//! The records a benchmark writes, one JSON line per (pair, config) in `results.jsonl`, and
-//! that tables and reports read. Field names are the file format: change them only together
-//! with every reader.
+//! The results record: the records a benchmark writes, one JSON line per (pair, config) in
+//! `results.jsonl`, appended as each job finishes so an interrupted run keeps everything it
+//! finished and `--resume` can skip it; and its reader, appender and merger, which tables,
+//! reports and the pipeline all use. Field names are the file format: change them only
+//! together with every reader.
 
+use crate::error::MetricsError;
 use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashSet};
+use std::io::Write;
+use std::path::Path;
 
 /// Printability of one mesh (DESIGN.md §6), reported beside the four metrics.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -88,4 +94,192 @@ pub struct BenchRecord {
     /// Set when the run failed; the metrics are then meaningless and tables skip the record.
     #[serde(default)]
     pub error: Option<String>,
+}
+
+/// Reads a `results.jsonl` (one [`BenchRecord`] per line; blank lines are skipped). Errors
+/// name the file and the line.
+pub fn read_results_jsonl(path: &Path) -> Result<Vec<BenchRecord>, MetricsError> {
+    let text = std::fs::read_to_string(path).map_err(|e| MetricsError::File {
+        path: path.to_path_buf(),
+        message: format!("cannot read: {e}"),
+    })?;
+    let lines: Vec<&str> = text.lines().collect();
+    let mut records = Vec::with_capacity(lines.len());
+    for (i, line) in lines.iter().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        match serde_json::from_str(line) {
+            Ok(r) => records.push(r),
+            // A last line without its newline was torn by a killed run: the bench appends
+            // whole lines, so it is skipped rather than failing the whole file.
+            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {}
+            Err(e) => {
+                return Err(MetricsError::File {
+                    path: path.to_path_buf(),
+                    message: format!("line {}: not a bench record: {e}", i + 1),
+                })
+            }
+        }
+    }
+    Ok(records)
+}
+
+/// Reads every complete record, as [`read_results_jsonl`]; a missing file has none.
+pub fn load_results(path: &Path) -> Result<Vec<BenchRecord>, MetricsError> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    read_results_jsonl(path)
+}
+
+/// Keys (pair id, config) of the records that finished without error.
+pub fn finished(records: &[BenchRecord]) -> HashSet<(String, String)> {
+    records
+        .iter()
+        .filter(|r| r.error.is_none())
+        .map(|r| (r.pair_id.clone(), r.config.clone()))
+        .collect()
+}
+
+/// Appends one record as one line and flushes it to disk. A torn trailing line left by an
+/// earlier crash is cut first so the new line starts on its own.
+pub fn append_result(path: &Path, record: &BenchRecord) -> Result<(), MetricsError> {
+    let io = |e: std::io::Error| MetricsError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    };
+    let mut line = serde_json::to_string(record)?;
+    line.push('\n');
+    if let Ok(text) = std::fs::read(path) {
+        if !text.is_empty() && !text.ends_with(b"\n") {
+            let cut = text.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(io)?;
+            f.set_len(cut as u64).map_err(io)?;
+        }
+    }
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(|e| MetricsError::File {
+            path: path.to_path_buf(),
+            message: format!("cannot open for appending: {e}"),
+        })?;
+    f.write_all(line.as_bytes()).map_err(io)?;
+    f.sync_data().map_err(io)?;
+    Ok(())
+}
+
+/// Joins result files (for example one per shard), keeping the last record of each
+/// (pair, config), and writes them atomically to `out`.
+pub fn merge_results(inputs: &[&Path], out: &Path) -> Result<Vec<BenchRecord>, MetricsError> {
+    let mut by_key: BTreeMap<(String, String), BenchRecord> = BTreeMap::new();
+    for p in inputs {
+        if !p.exists() {
+            return Err(MetricsError::File {
+                path: p.to_path_buf(),
+                message: "no such results file".into(),
+            });
+        }
+        for r in load_results(p)? {
+            by_key.insert((r.pair_id.clone(), r.config.clone()), r);
+        }
+    }
+    let records: Vec<BenchRecord> = by_key.into_values().collect();
+    write_results(out, &records)?;
+    Ok(records)
+}
+
+/// Writes `records` as a whole `results.jsonl`, one line each, atomically.
+pub fn write_results(path: &Path, records: &[BenchRecord]) -> Result<(), MetricsError> {
+    let mut text = String::new();
+    for r in records {
+        text.push_str(&serde_json::to_string(r)?);
+        text.push('\n');
+    }
+    scenes::atomic::write_bytes(path, text.as_bytes()).map_err(|e| MetricsError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(pair: usize, config: &str) -> BenchRecord {
+        BenchRecord {
+            suite: "quick".into(),
+            pair_id: format!("p{pair}"),
+            category: "latin".into(),
+            config: config.into(),
+            method: "automia".into(),
+            grid: 32,
+            iters: 100,
+            seed: 0,
+            front: "a.png".into(),
+            mirror: "b.png".into(),
+            ss: 0.9,
+            cs: Some(0.02),
+            nl: 0.05,
+            sl: 0.98,
+            design_ss: None,
+            design_cs: None,
+            time_s: 1.0,
+            peak_rss_bytes: 1,
+            printability: Printability::default(),
+            views: vec![],
+            design_dir: String::new(),
+            render_dir: String::new(),
+            error: None,
+        }
+    }
+
+    #[test]
+    fn reads_jsonl_and_names_bad_lines() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("results.jsonl");
+        let good = serde_json::to_string(&record(0, "Full")).unwrap();
+        std::fs::write(&path, format!("{good}\n\n{good}\n")).unwrap();
+        assert_eq!(read_results_jsonl(&path).unwrap().len(), 2);
+        std::fs::write(&path, format!("{good}\n{{\"suite\": 1}}\n")).unwrap();
+        let err = read_results_jsonl(&path).unwrap_err().to_string();
+        assert!(
+            err.contains("results.jsonl") && err.contains("line 2"),
+            "{err}"
+        );
+        // A torn last line (no newline) from a killed run is skipped.
+        std::fs::write(&path, format!("{good}\n{}", &good[..good.len() / 2])).unwrap();
+        assert_eq!(read_results_jsonl(&path).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn append_cuts_a_torn_line_and_merge_keeps_the_last_record() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.jsonl");
+        let good = serde_json::to_string(&record(0, "Full")).unwrap();
+        std::fs::write(&a, format!("{good}\n{}", &good[..10])).unwrap();
+        let mut later = record(0, "Full");
+        later.ss = 0.5;
+        append_result(&a, &later).unwrap();
+        let text = std::fs::read_to_string(&a).unwrap();
+        assert_eq!(
+            text,
+            format!("{good}\n{}\n", serde_json::to_string(&later).unwrap())
+        );
+        let b = dir.path().join("b.jsonl");
+        append_result(&b, &record(1, "SA")).unwrap();
+        let out = dir.path().join("out.jsonl");
+        let merged = merge_results(&[&a, &b], &out).unwrap();
+        assert_eq!(merged.len(), 2);
+        assert_eq!(merged[0].ss, 0.5);
+        assert_eq!(load_results(&out).unwrap(), merged);
+        assert_eq!(finished(&merged).len(), 2);
+        let e = merge_results(&[&dir.path().join("none.jsonl")], &out).unwrap_err();
+        assert!(e.to_string().contains("no such results file"), "{e}");
+    }
 }

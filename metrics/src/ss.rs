@@ -31,6 +31,12 @@ pub fn mask_counts(predicted: &[bool], target: &[bool]) -> MaskCounts {
     c
 }
 
+/// The hard mask of soft values: set where a value exceeds `threshold` (a `tag` AOV, a
+/// target's 0/1 mask, a renderer's alpha; DESIGN.md §6 uses 0.5).
+pub fn mask_above(values: &[f32], threshold: f32) -> Vec<bool> {
+    values.iter().map(|&v| v > threshold).collect()
+}
+
 /// IoU of two masks of equal length.
 pub fn shape_score(predicted: &[bool], target: &[bool]) -> f64 {
     let c = mask_counts(predicted, target);

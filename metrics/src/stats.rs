@@ -6,8 +6,17 @@
 //! - Paired test: `t = mean(d) / (s_d / √n)` on the differences `d = a − b` of the pairs,
 //!   `n − 1` degrees of freedom, two-sided `p = 2 · P(T > |t|)`.
 
-use crate::tables::MeanCi;
+use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, StudentsT};
+
+/// Mean and the half width of its 95% confidence interval (Student t) over `n` values.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MeanCi {
+    pub mean: f64,
+    /// Half width of the 95% interval; 0 when n < 2.
+    pub ci95: f64,
+    pub n: usize,
+}
 
 /// Confidence level of every interval the project prints.
 pub const CONFIDENCE: f64 = 0.95;

@@ -1,17 +1,8 @@
 //! The paper's comparison and ablation tables (DESIGN.md §7) built from bench records: mean ±
 //! 95% confidence interval over pairs, n, the paper's value beside ours, and a paired test of
-//! each config against Full.
+//! each config against Full. Their Markdown form is in `markdown.rs`.
 
 use serde::{Deserialize, Serialize};
-
-/// Mean and the half width of its 95% confidence interval (Student t) over `n` values.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct MeanCi {
-    pub mean: f64,
-    /// Half width of the 95% interval; 0 when n < 2.
-    pub ci95: f64,
-    pub n: usize,
-}
 
 /// The paper's published figures for one row.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -67,12 +58,9 @@ pub struct Tables {
     pub failed: usize,
 }
 
-use crate::error::MetricsError;
 use crate::results::BenchRecord;
-use crate::stats::{mean_ci, paired_t_test};
+use crate::stats::{mean_ci, paired_t_test, MeanCi};
 use std::collections::{BTreeMap, BTreeSet};
-use std::fmt::Write as _;
-use std::path::Path;
 
 /// Rows of the main comparison, in the paper's order (`Full` is AutoMIA).
 pub const MAIN_CONFIGS: [&str; 4] = ["SA", "SAR", "Full", "automia-dual"];
@@ -82,7 +70,6 @@ pub const ABLATION_CONFIGS: [&str; 5] = ["Full", "-PAC", "-PWA", "-IVP", "-SCD"]
 pub const REFERENCE_CONFIG: &str = "Full";
 /// Bytes per megabyte in `peak_rss_mb` (decimal, as the paper's GB).
 const BYTES_PER_MB: f64 = 1e6;
-const MB_PER_GB: f64 = 1e3;
 
 /// The paper's figures (DESIGN.md §7) for a config label, `None` for configs the paper lacks.
 pub fn paper_row(config: &str) -> Option<PaperRow> {
@@ -109,17 +96,6 @@ pub fn paper_row(config: &str) -> Option<PaperRow> {
 /// Canonical form of a config label: trimmed, with the typographic minus `−` as `-`.
 pub fn normalize_config(label: &str) -> String {
     label.trim().replace('−', "-")
-}
-
-/// The label printed for a config (`Full` is the paper's "AutoMIA" in the main table).
-fn display_name(config: &str, main: bool) -> String {
-    match config {
-        "Full" if main => "AutoMIA (Full)".to_string(),
-        "SA" => "SA (shadow art)".to_string(),
-        "SAR" => "SAR (shadow art revisited)".to_string(),
-        "automia-dual" => "AutoMIA, two colour fields".to_string(),
-        c => c.replace('-', "− "),
-    }
 }
 
 /// Successful records of one config, keyed by (suite, pair id); a later record of the same
@@ -250,173 +226,6 @@ pub fn build_tables(records: &[BenchRecord]) -> Tables {
         per_category,
         pairs: pairs.len(),
         failed,
-    }
-}
-
-/// Reads a `results.jsonl` (one [`BenchRecord`] per line; blank lines are skipped). Errors
-/// name the file and the line.
-pub fn read_results_jsonl(path: &Path) -> Result<Vec<BenchRecord>, MetricsError> {
-    let text = std::fs::read_to_string(path).map_err(|e| MetricsError::File {
-        path: path.to_path_buf(),
-        message: format!("cannot read: {e}"),
-    })?;
-    let lines: Vec<&str> = text.lines().collect();
-    let mut records = Vec::with_capacity(lines.len());
-    for (i, line) in lines.iter().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        match serde_json::from_str(line) {
-            Ok(r) => records.push(r),
-            // A last line without its newline was torn by a killed run: the bench appends
-            // whole lines, so it is skipped rather than failing the whole file.
-            Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {}
-            Err(e) => {
-                return Err(MetricsError::File {
-                    path: path.to_path_buf(),
-                    message: format!("line {}: not a bench record: {e}", i + 1),
-                })
-            }
-        }
-    }
-    Ok(records)
-}
-
-fn fmt_metric(m: Option<MeanCi>, paper: Option<f64>) -> String {
-    let ours = match m {
-        Some(m) => format!("{:.3} ± {:.3}", m.mean, m.ci95),
-        None => "–".to_string(),
-    };
-    match paper {
-        Some(p) => format!("{ours} ({p:.3})"),
-        None => ours,
-    }
-}
-
-fn fmt_time(m: Option<MeanCi>, paper: Option<f64>) -> String {
-    let ours = match m {
-        Some(m) => format!("{:.1} ± {:.1} s", m.mean, m.ci95),
-        None => "–".to_string(),
-    };
-    match paper {
-        Some(p) => format!("{ours} ({p:.0} s)"),
-        None => ours,
-    }
-}
-
-fn fmt_memory(m: Option<MeanCi>, paper_gb: Option<f64>) -> String {
-    let ours = match m {
-        Some(m) if m.mean >= MB_PER_GB => {
-            format!("{:.2} ± {:.2} GB", m.mean / MB_PER_GB, m.ci95 / MB_PER_GB)
-        }
-        Some(m) => format!("{:.0} ± {:.0} MB", m.mean, m.ci95),
-        None => "–".to_string(),
-    };
-    match paper_gb {
-        Some(p) => format!("{ours} ({p:.1} GB)"),
-        None => ours,
-    }
-}
-
-fn fmt_p(p: Option<f64>) -> String {
-    match p {
-        None => "–".to_string(),
-        Some(p) if p < 1e-4 => "< 0.0001".to_string(),
-        Some(p) => format!("{p:.4}"),
-    }
-}
-
-fn table(out: &mut String, head: &str, rows: &[TableRow], main: bool, with_cost: bool) {
-    let cost_head = if with_cost { " Time | Memory |" } else { "" };
-    let cost_rule = if with_cost { "---|---|" } else { "" };
-    let _ = writeln!(out, "| {head} | n | SL ↑ | NL ↓ | SS ↑ | CS ↓ |{cost_head}");
-    let _ = writeln!(out, "|---|---|---|---|---|---|{cost_rule}");
-    for r in rows {
-        let p = r.paper;
-        let _ = write!(
-            out,
-            "| {} | {} | {} | {} | {} | {} |",
-            display_name(&r.config, main),
-            r.n,
-            fmt_metric(r.sl, p.map(|p| p.sl)),
-            fmt_metric(r.nl, p.map(|p| p.nl)),
-            fmt_metric(r.ss, p.map(|p| p.ss)),
-            fmt_metric(r.cs, p.and_then(|p| p.cs)),
-        );
-        if with_cost {
-            let _ = write!(
-                out,
-                " {} | {} |",
-                fmt_time(r.time_s, p.and_then(|p| p.time_s)),
-                fmt_memory(r.peak_rss_mb, p.and_then(|p| p.memory_gb)),
-            );
-        }
-        out.push('\n');
-    }
-}
-
-fn p_table(out: &mut String, rows: &[TableRow], main: bool) {
-    let tested: Vec<&TableRow> = rows.iter().filter(|r| r.p_vs_full.is_some()).collect();
-    if tested.is_empty() {
-        let _ = writeln!(out, "\nNo paired test: no config shares pairs with Full.");
-        return;
-    }
-    let _ = writeln!(
-        out,
-        "\nPaired t-test against Full on the pairs both have (two-sided p):\n"
-    );
-    let _ = writeln!(out, "| Config | p SL | p NL | p SS | p CS |");
-    let _ = writeln!(out, "|---|---|---|---|---|");
-    for r in tested {
-        let p = r.p_vs_full.unwrap_or_default();
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} |",
-            display_name(&r.config, main),
-            fmt_p(p.sl),
-            fmt_p(p.nl),
-            fmt_p(p.ss),
-            fmt_p(p.cs)
-        );
-    }
-}
-
-impl Tables {
-    /// The tables as Markdown: the main comparison and the ablation in the paper's column
-    /// layout with the paper's value in brackets beside ours, the paired tests, and the
-    /// per-category breakdown.
-    pub fn to_markdown(&self) -> String {
-        let mut out = String::new();
-        let _ = writeln!(out, "# Benchmark tables\n");
-        let _ = writeln!(
-            out,
-            "{} pairs; {} failed records left out. Each cell: mean ± half width of the 95% \
-             confidence interval (Student t) over the pairs, the paper's value in brackets. \
-             n: pairs per row. Memory: peak resident memory of the design (the paper's is \
-             GPU memory on an RTX 3090).\n",
-            self.pairs, self.failed
-        );
-        let _ = writeln!(out, "## Main comparison\n");
-        table(&mut out, "Method", &self.main, true, true);
-        p_table(&mut out, &self.main, true);
-        let _ = writeln!(out, "\n## Ablation\n");
-        table(&mut out, "Config", &self.ablation, false, true);
-        p_table(&mut out, &self.ablation, false);
-        let _ = writeln!(out, "\n## Per category\n");
-        let _ = writeln!(
-            out,
-            "The bracketed values are the paper's figures over all of Mirror-2D (it gives no \
-             per-category breakdown).\n"
-        );
-        if self.per_category.is_empty() {
-            let _ = writeln!(out, "No successful records.");
-        }
-        for c in &self.per_category {
-            let _ = writeln!(out, "### {}\n", c.category);
-            table(&mut out, "Config", &c.rows, false, false);
-            out.push('\n');
-        }
-        out
     }
 }
 
@@ -552,23 +361,5 @@ mod tests {
         assert_eq!(t.main[2].n, 6);
         let expected = (0.0 + (1..6).map(|p| 0.9 - 0.01 * p as f64).sum::<f64>()) / 6.0;
         assert!((t.main[2].ss.unwrap().mean - expected).abs() < 1e-12);
-    }
-
-    #[test]
-    fn reads_jsonl_and_names_bad_lines() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("results.jsonl");
-        let good = serde_json::to_string(&record(0, "Full", "latin", 0.9)).unwrap();
-        std::fs::write(&path, format!("{good}\n\n{good}\n")).unwrap();
-        assert_eq!(read_results_jsonl(&path).unwrap().len(), 2);
-        std::fs::write(&path, format!("{good}\n{{\"suite\": 1}}\n")).unwrap();
-        let err = read_results_jsonl(&path).unwrap_err().to_string();
-        assert!(
-            err.contains("results.jsonl") && err.contains("line 2"),
-            "{err}"
-        );
-        // A torn last line (no newline) from a killed run is skipped.
-        std::fs::write(&path, format!("{good}\n{}", &good[..good.len() / 2])).unwrap();
-        assert_eq!(read_results_jsonl(&path).unwrap().len(), 1);
     }
 }

@@ -3,10 +3,9 @@
 //! paper's tables (`tables.md`, `tables.json`).
 
 use crate::eval::{evaluate, DesignFacts};
-use crate::results_file;
 use crate::suite::{jobs, Job, PairSpec, Suite};
 use anyhow::{Context, Result};
-use metrics::results::BenchRecord;
+use metrics::BenchRecord;
 use optimizer::{DesignConfig, Method};
 use scenes::{Scene, ViewKind};
 use std::path::{Path, PathBuf};
@@ -251,7 +250,7 @@ pub fn run_suite(suite: &Suite, scene: &Scene, opts: &BenchOptions) -> Result<Be
     }
     let pairs = suite_pairs(suite, &opts.out_dir)?;
     let all = jobs(&pairs, &suite.configs, opts.shard);
-    let done = results_file::finished(&results_file::load(&results)?);
+    let done = metrics::finished(&metrics::load_results(&results)?);
     crate::write_json_atomic(
         &opts.out_dir.join("suite.json"),
         &serde_json::json!({
@@ -283,13 +282,13 @@ pub fn run_suite(suite: &Suite, scene: &Scene, opts: &BenchOptions) -> Result<Be
             failed += 1;
             bar.suspend(|| eprintln!("warning: {} / {}: {e}", job.pair.id, job.config));
         }
-        results_file::append(&results, &record)?;
+        metrics::append_result(&results, &record)?;
         ran += 1;
         bar.inc(1);
     }
     bar.finish_and_clear();
     let tables_md = if opts.shard.is_none() {
-        Some(write_tables(&opts.out_dir, &results_file::load(&results)?)?)
+        Some(write_tables(&opts.out_dir, &metrics::load_results(&results)?)?)
     } else {
         None
     };
@@ -310,7 +309,7 @@ pub fn run_suite(suite: &Suite, scene: &Scene, opts: &BenchOptions) -> Result<Be
 
 /// Writes `tables.md` and `tables.json` from records; returns the Markdown path.
 pub fn write_tables(out_dir: &Path, records: &[BenchRecord]) -> Result<PathBuf> {
-    let tables = metrics::tables::build_tables(records);
+    let tables = metrics::build_tables(records);
     let md = out_dir.join("tables.md");
     scenes::atomic::write_bytes(&md, tables.to_markdown().as_bytes())?;
     crate::write_json_atomic(&out_dir.join("tables.json"), &tables)?;
@@ -340,7 +339,7 @@ pub fn merge_shards(out_dir: &Path) -> Result<(PathBuf, usize)> {
         inputs.insert(0, out.clone());
     }
     let refs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
-    let records = results_file::merge(&refs, &out)?;
+    let records = metrics::merge_results(&refs, &out)?;
     write_tables(out_dir, &records)?;
     Ok((out, records.len()))
 }

@@ -53,7 +53,7 @@ pub struct DemoOutput {
     pub design_dir: PathBuf,
     pub render_dir: PathBuf,
     pub tables_md: Option<PathBuf>,
-    pub record: metrics::results::BenchRecord,
+    pub record: metrics::BenchRecord,
 }
 
 /// The default scene: `scenes/desk_mirror.toml` under `repo` when it exists, else the built-in
@@ -132,7 +132,7 @@ pub fn run_demo(out_dir: &Path, config: &DemoConfig, progress: bool) -> Result<D
             progress,
         },
     )?;
-    let records = crate::results_file::load(&summary.results)?;
+    let records = metrics::load_results(&summary.results)?;
     let record = records
         .into_iter()
         .next()

@@ -3,8 +3,8 @@
 //! design-time scores, time and memory from `design.json` beside them.
 
 use anyhow::{Context, Result};
-use metrics::results::{Printability, ViewMetrics};
-use metrics::sl::SmoothLevel;
+use metrics::{Printability, ViewMetrics};
+use metrics::SmoothLevel;
 use optimizer::config::TargetConfig;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -193,7 +193,7 @@ pub fn evaluate(
         } else {
             &aovs.tag_mirror
         };
-        let s = metrics::view::evaluate_view(
+        let s = metrics::evaluate_view(
             tag,
             &aovs.albedo,
             &t.mask,
@@ -209,8 +209,8 @@ pub fn evaluate(
         scored.push(m);
     }
     scored.sort_by(|a, b| (a.angle_index, &a.view).cmp(&(b.angle_index, &b.view)));
-    let smooth = metrics::sl::smooth_level(&mesh);
-    let printability = metrics::printability::printability(&mesh)
+    let smooth = metrics::smooth_level(&mesh);
+    let printability = metrics::printability(&mesh)
         .map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
     let mut per_view = HashMap::new();
     for name in ["direct", "mirror"] {

@@ -8,7 +8,6 @@ pub mod demo;
 pub mod demo_pair;
 pub mod eval;
 pub mod nightly;
-pub mod results_file;
 pub mod suite;
 pub mod verify;
 

@@ -6,9 +6,9 @@ use crate::config::ReportConfig;
 use crate::error::ReportError;
 use crate::history::{HistoryEntry, Metric, Regression};
 use crate::plots::{self, LinePlot, Point, Series, XAxis};
-use metrics::results::BenchRecord;
-use metrics::stats::mean_ci;
-use metrics::tables::normalize_config;
+use metrics::BenchRecord;
+use metrics::mean_ci;
+use metrics::normalize_config;
 use std::collections::BTreeMap;
 
 /// One written plot: file name under `assets/plots`, title and the SVG text.
@@ -29,9 +29,9 @@ pub fn config_order(records: &[&BenchRecord]) -> Vec<String> {
     present.sort();
     present.dedup();
     let mut out: Vec<String> = Vec::new();
-    for c in metrics::tables::MAIN_CONFIGS
+    for c in metrics::MAIN_CONFIGS
         .iter()
-        .chain(metrics::tables::ABLATION_CONFIGS.iter())
+        .chain(metrics::ABLATION_CONFIGS.iter())
     {
         if present.iter().any(|p| p == c) && !out.iter().any(|o| o == c) {
             out.push(c.to_string());

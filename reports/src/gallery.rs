@@ -12,7 +12,7 @@ use crate::html::{esc, rel_url, slug};
 use crate::images;
 use crate::summary::{display_config, pair_anchor};
 use image::DynamicImage;
-use metrics::results::BenchRecord;
+use metrics::BenchRecord;
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
@@ -232,13 +232,13 @@ pub fn build(
     };
     // Pairs in id order; configs with the reference (Full, shown open) first, then the
     // tables' order (main, ablation, the rest).
-    let order: Vec<&str> = std::iter::once(&metrics::tables::REFERENCE_CONFIG)
-        .chain(metrics::tables::MAIN_CONFIGS.iter())
-        .chain(metrics::tables::ABLATION_CONFIGS.iter())
+    let order: Vec<&str> = std::iter::once(&metrics::REFERENCE_CONFIG)
+        .chain(metrics::MAIN_CONFIGS.iter())
+        .chain(metrics::ABLATION_CONFIGS.iter())
         .copied()
         .collect();
     let rank = |c: &str| {
-        let c = metrics::tables::normalize_config(c);
+        let c = metrics::normalize_config(c);
         order.iter().position(|o| *o == c).unwrap_or(order.len())
     };
     let mut by_pair: BTreeMap<(&str, &str), Vec<&BenchRecord>> = BTreeMap::new();

@@ -19,7 +19,7 @@
 
 use crate::config::RegressionConfig;
 use crate::error::ReportError;
-use metrics::tables::{MeanCi, TableRow, Tables};
+use metrics::{MeanCi, TableRow, Tables};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;

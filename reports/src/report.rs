@@ -8,8 +8,8 @@ use crate::history::{self, HistoryEntry, Metric, Regression};
 use crate::html::{esc, rel_url};
 use crate::meta::RunMeta;
 use crate::{gallery, images, page, summary};
-use metrics::results::BenchRecord;
-use metrics::tables::Tables;
+use metrics::BenchRecord;
+use metrics::Tables;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -53,7 +53,7 @@ pub fn write_report(
     )
 }
 
-/// Reads `bench_dir/results.jsonl`, builds the tables with `metrics::tables::build_tables`
+/// Reads `bench_dir/results.jsonl`, builds the tables with `metrics::build_tables`
 /// and writes the report into `out_dir`. With `history`, the file is read (not written: the
 /// nightly job appends `summary.entry` itself), its entries are plotted and the current run is
 /// checked for regressions. `progress` shows a progress bar over the gallery images.
@@ -70,14 +70,14 @@ pub fn write_report_with(
         message,
     })?;
     let results = bench_dir.join("results.jsonl");
-    let records = metrics::tables::read_results_jsonl(&results)?;
+    let records = metrics::read_results_jsonl(&results)?;
     if records.is_empty() {
         return Err(ReportError::Invalid {
             path: results,
             message: "no bench records (the file is empty)".into(),
         });
     }
-    let tables = metrics::tables::build_tables(&records);
+    let tables = metrics::build_tables(&records);
     write_report_from(
         bench_dir, out_dir, history, meta, cfg, progress, &records, &tables,
     )

@@ -5,8 +5,8 @@ use crate::config::ReportConfig;
 use crate::history::{short_commit, Regression};
 use crate::html::{esc, Table};
 use crate::meta::RunMeta;
-use metrics::results::BenchRecord;
-use metrics::tables::{MeanCi, TableRow, Tables};
+use metrics::BenchRecord;
+use metrics::{MeanCi, TableRow, Tables};
 use std::fmt::Write as _;
 
 /// Bytes per megabyte and megabytes per gigabyte (decimal, as the paper's GB).

@@ -2,7 +2,7 @@
 //! shapes) for tests of the report and of commands that consume it. The numbers in the records
 //! are computed from the drawn masks, so tables, plots and error maps agree with each other.
 
-use metrics::results::{BenchRecord, Printability, ViewMetrics};
+use metrics::{BenchRecord, Printability, ViewMetrics};
 use std::path::Path;
 
 use image::{Rgba, RgbaImage};
