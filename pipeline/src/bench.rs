@@ -288,7 +288,10 @@ pub fn run_suite(suite: &Suite, scene: &Scene, opts: &BenchOptions) -> Result<Be
     }
     bar.finish_and_clear();
     let tables_md = if opts.shard.is_none() {
-        Some(write_tables(&opts.out_dir, &metrics::load_results(&results)?)?)
+        Some(write_tables(
+            &opts.out_dir,
+            &metrics::load_results(&results)?,
+        )?)
     } else {
         None
     };

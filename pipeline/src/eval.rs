@@ -3,8 +3,8 @@
 //! design-time scores, time and memory from `design.json` beside them.
 
 use anyhow::{Context, Result};
-use metrics::{Printability, ViewMetrics};
 use metrics::SmoothLevel;
+use metrics::{Printability, ViewMetrics};
 use optimizer::config::TargetConfig;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;

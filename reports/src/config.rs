@@ -2,6 +2,7 @@
 //! the field names).
 
 use crate::error::ReportError;
+use metrics::MetricsConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -14,9 +15,10 @@ pub struct ReportConfig {
     /// keep their full-size copy for the lightbox. Default 320 (256 px renders are shown as
     /// they are).
     pub thumb_px: u32,
-    /// A predicted mask pixel is set where the path tracer's `tag.direct` / `tag.mirror` AOV
-    /// exceeds this (DESIGN.md §6 uses 0.5). Default 0.5.
-    pub tag_threshold: f32,
+    /// The metrics' thresholds (one owner, `metrics::MetricsConfig`; TOML section
+    /// `[metrics]`): a predicted mask pixel is set where the path tracer's `tag.direct` /
+    /// `tag.mirror` AOV exceeds `metrics.tag_threshold` (DESIGN.md §6 uses 0.5). Default 0.5.
+    pub metrics: MetricsConfig,
     /// A pixel is foreground where its alpha exceeds this, for images with a transparent
     /// pixel (as the optimizer's targets). Default 0.5.
     pub target_alpha_threshold: f32,
@@ -45,7 +47,7 @@ impl Default for ReportConfig {
     fn default() -> Self {
         ReportConfig {
             thumb_px: 320,
-            tag_threshold: 0.5,
+            metrics: MetricsConfig::default(),
             target_alpha_threshold: 0.5,
             background_tolerance: 0.1,
             render_background_tolerance: 0.25,
@@ -57,6 +59,11 @@ impl Default for ReportConfig {
         }
     }
 }
+
+/// A setting out of its range, in words (the first problem found).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ConfigError(pub String);
 
 /// Smallest change of each metric that counts as a regression even when the confidence
 /// intervals are narrower (deterministic runs give CI 0 with one pair).
@@ -96,20 +103,24 @@ impl ReportConfig {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
-        config.validate().map_err(|message| ReportError::Invalid {
+        config.validate().map_err(|e| ReportError::Invalid {
             path: path.to_path_buf(),
-            message,
+            message: e.0,
         })?;
         Ok(config)
     }
 
     /// Checks ranges; returns the first problem in words.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.check().map_err(ConfigError)
+    }
+
+    fn check(&self) -> Result<(), String> {
         if self.thumb_px < 16 {
             return Err(format!("thumb_px = {} is below 16 pixels", self.thumb_px));
         }
         for (name, v) in [
-            ("tag_threshold", self.tag_threshold),
+            ("metrics.tag_threshold", self.metrics.tag_threshold),
             ("target_alpha_threshold", self.target_alpha_threshold),
             ("background_tolerance", self.background_tolerance),
             (

@@ -6,9 +6,9 @@ use crate::config::ReportConfig;
 use crate::error::ReportError;
 use crate::history::{HistoryEntry, Metric, Regression};
 use crate::plots::{self, LinePlot, Point, Series, XAxis};
-use metrics::BenchRecord;
 use metrics::mean_ci;
 use metrics::normalize_config;
+use metrics::BenchRecord;
 use std::collections::BTreeMap;
 
 /// One written plot: file name under `assets/plots`, title and the SVG text.

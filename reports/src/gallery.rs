@@ -1,71 +1,28 @@
 //! The gallery: per pair the two targets, and per config the optimizer's previews, the
 //! path-traced direct / mirror / hero views at every sampled angle, and error maps (target vs
 //! predicted mask; colour error over P ∩ T). Images are copied (with thumbnails) under
-//! `RDIR/assets`; a file that is missing or unreadable becomes a placeholder cell that says so.
+//! `RDIR/assets`; a file that is missing or unreadable becomes a placeholder cell that says so
+//! (the jobs themselves are in `gallery_jobs.rs`).
 //!
 //! The work is planned first (a list of jobs and a layout that refers to them by index), then
 //! the jobs run in parallel and the layout is filled in, so the page does not depend on the
 //! thread count.
 
 use crate::config::ReportConfig;
-use crate::html::{esc, rel_url, slug};
-use crate::images;
+use crate::gallery_jobs::{load_targets, run_job, Job, JobOut, Predicted, Source};
+use crate::html::{esc, slug};
 use crate::summary::{display_config, pair_anchor};
-use image::DynamicImage;
 use metrics::BenchRecord;
 use rayon::prelude::*;
+use scenes::ViewKind;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Views rendered per sampled angle, in gallery order.
-const RENDER_VIEWS: [&str; 3] = ["direct", "mirror", "hero"];
+const RENDER_VIEWS: [ViewKind; 3] = ViewKind::ALL;
 /// Views with a target (the hero view has none).
-const TARGET_VIEWS: [&str; 2] = ["direct", "mirror"];
-
-/// A source file: where it is on disk and how the page names it.
-#[derive(Debug, Clone)]
-struct Source {
-    path: PathBuf,
-    shown: String,
-}
-
-#[derive(Debug, Clone)]
-enum Predicted {
-    /// The path tracer's EXR with `tag.<view>` and `albedo` AOVs.
-    Exr { src: Source, view: &'static str },
-    /// A path-traced PNG whose foreground is estimated (alpha or border colour); its colours
-    /// are shaded radiance, so it gets no colour error map.
-    Png { src: Source },
-    /// An optimizer preview `[render | target]`: the left half's colours are the design
-    /// renderer's, so it gets a colour error map as well.
-    Preview { src: Source },
-}
-
-#[derive(Debug, Clone)]
-enum Job {
-    Copy {
-        src: Source,
-        dest: PathBuf,
-        caption: String,
-    },
-    ErrorMaps {
-        predicted: Predicted,
-        target: Source,
-        dest_stem: PathBuf,
-        caption: String,
-        /// SS of this view and angle as the metrics recorded it, shown beside ours.
-        recorded_ss: Option<f64>,
-    },
-}
-
-/// What one job produced: HTML cells, images written, files that were missing or unreadable.
-#[derive(Debug, Default)]
-struct JobOut {
-    cells: Vec<String>,
-    images: usize,
-    missing: Vec<String>,
-}
+const TARGET_VIEWS: [ViewKind; 2] = [ViewKind::Direct, ViewKind::Mirror];
 
 struct ConfigBlock {
     heading: String,
@@ -157,11 +114,11 @@ fn angles_of(record: &BenchRecord, bench_dir: &Path) -> Vec<(usize, Option<(f64,
     angles.into_iter().collect()
 }
 
-fn recorded(record: &BenchRecord, angle: usize, view: &str) -> Option<f64> {
+fn recorded(record: &BenchRecord, angle: usize, view: ViewKind) -> Option<f64> {
     record
         .views
         .iter()
-        .find(|v| v.angle_index == angle && v.view == view)
+        .find(|v| v.angle_index == angle && v.view == view.name())
         .map(|v| v.ss)
 }
 
@@ -335,7 +292,10 @@ pub fn build(
                         &format!("angle{angle:02}_{view}.png"),
                     );
                     let predicted = if exr.path.exists() {
-                        Predicted::Exr { src: exr, view }
+                        Predicted::Exr {
+                            src: exr,
+                            view: *view,
+                        }
                     } else {
                         Predicted::Png { src: png }
                     };
@@ -346,7 +306,7 @@ pub fn build(
                             target: target_src[t].clone(),
                             dest_stem: cdir.join(format!("angle{angle:02}_{view}")),
                             caption: view.to_string(),
-                            recorded_ss: recorded(r, angle, view),
+                            recorded_ss: recorded(r, angle, *view),
                         },
                     ));
                 }
@@ -430,264 +390,4 @@ pub fn build(
         images,
         missing,
     }
-}
-
-/// Decodes every distinct target once.
-fn load_targets(jobs: &[Job]) -> HashMap<PathBuf, Result<DynamicImage, String>> {
-    let mut paths: Vec<PathBuf> = jobs
-        .iter()
-        .filter_map(|j| match j {
-            Job::ErrorMaps { target, .. } => Some(target.path.clone()),
-            Job::Copy { .. } => None,
-        })
-        .collect();
-    paths.sort();
-    paths.dedup();
-    paths
-        .into_par_iter()
-        .map(|p| {
-            let img = images::load(&p);
-            (p, img)
-        })
-        .collect()
-}
-
-fn figure(full: &Path, thumb: &Path, caption: &str, class: &str) -> String {
-    format!(
-        "<figure class=\"cell {class}\"><a class=\"zoom\" href=\"{}\" title=\"{}\"><img src=\"{}\" \
-         alt=\"{}\" /></a><figcaption>{caption}</figcaption></figure>",
-        esc(&rel_url(full)),
-        esc(&strip_tags(caption)),
-        esc(&rel_url(thumb)),
-        esc(&strip_tags(caption)),
-    )
-}
-
-/// Caption text without markup, for `title` and `alt` attributes.
-fn strip_tags(html: &str) -> String {
-    let mut out = String::new();
-    let mut in_tag = false;
-    for c in html.chars() {
-        match c {
-            '<' => in_tag = true,
-            '>' if in_tag => {
-                in_tag = false;
-                out.push(' ');
-            }
-            _ if !in_tag => out.push(c),
-            _ => {}
-        }
-    }
-    let collapsed: Vec<&str> = out.split_whitespace().collect();
-    // Entities in the caption stay encoded: `esc` of the result would double them, so decode
-    // the few the captions use.
-    collapsed
-        .join(" ")
-        .replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&quot;", "\"")
-        .replace("&#39;", "'")
-        .replace("&amp;", "&")
-}
-
-fn placeholder(what: &str, shown: &str, caption: &str) -> String {
-    format!(
-        "<figure class=\"cell\"><div class=\"ph\">{}<br /><code>{}</code></div><figcaption>{caption}</figcaption></figure>",
-        esc(what),
-        esc(shown)
-    )
-}
-
-/// Writes an image under `out_dir/dest` (the original bytes when given, else PNG) and a
-/// thumbnail beside it when it is large; returns (full, thumbnail) paths relative to `out_dir`.
-fn write_asset(
-    out_dir: &Path,
-    dest: &Path,
-    img: &DynamicImage,
-    original: Option<&[u8]>,
-    cfg: &ReportConfig,
-) -> Result<(PathBuf, PathBuf), String> {
-    let bytes = match original {
-        Some(b) => b.to_vec(),
-        None => images::encode_png(&img.to_rgba8())?,
-    };
-    scenes::atomic::write_bytes(&out_dir.join(dest), &bytes).map_err(|e| e.to_string())?;
-    match images::thumbnail(img, cfg.thumb_px) {
-        Some(t) => {
-            let stem = dest.file_stem().unwrap_or_default().to_string_lossy();
-            let thumb = dest.with_file_name(format!("{stem}.thumb.png"));
-            let bytes = images::encode_png(&t)?;
-            scenes::atomic::write_bytes(&out_dir.join(&thumb), &bytes)
-                .map_err(|e| e.to_string())?;
-            Ok((dest.to_path_buf(), thumb))
-        }
-        None => Ok((dest.to_path_buf(), dest.to_path_buf())),
-    }
-}
-
-fn run_job(
-    job: &Job,
-    out_dir: &Path,
-    cfg: &ReportConfig,
-    targets: &HashMap<PathBuf, Result<DynamicImage, String>>,
-) -> JobOut {
-    let mut out = JobOut::default();
-    match job {
-        Job::Copy { src, dest, caption } => {
-            let caption = esc(caption);
-            if !src.path.exists() {
-                out.missing.push(src.shown.clone());
-                out.cells.push(placeholder("missing", &src.shown, &caption));
-                return out;
-            }
-            let loaded = std::fs::read(&src.path)
-                .map_err(|e| e.to_string())
-                .and_then(|bytes| {
-                    let img = image::load_from_memory(&bytes).map_err(|e| e.to_string())?;
-                    // Side-by-side previews get a double-width cell.
-                    let wide = img.width() >= 2 * img.height();
-                    write_asset(out_dir, dest, &img, Some(&bytes), cfg).map(|(f, t)| (f, t, wide))
-                });
-            match loaded {
-                Ok((full, thumb, wide)) => {
-                    out.images += 1 + usize::from(full != thumb);
-                    let class = if wide { "wide" } else { "" };
-                    out.cells.push(figure(&full, &thumb, &caption, class));
-                }
-                Err(e) => {
-                    out.missing.push(format!("{} ({e})", src.shown));
-                    out.cells.push(placeholder(
-                        &format!("unreadable: {e}"),
-                        &src.shown,
-                        &caption,
-                    ));
-                }
-            }
-        }
-        Job::ErrorMaps {
-            predicted,
-            target,
-            dest_stem,
-            caption,
-            recorded_ss,
-        } => {
-            let mask_caption = format!("mask error, {}", esc(caption));
-            let colour_caption = format!("colour error, {}", esc(caption));
-            let fail = |out: &mut JobOut, what: String, shown: &str| {
-                out.cells.push(placeholder(&what, shown, &mask_caption));
-            };
-            let target_img = match targets.get(&target.path) {
-                Some(Ok(img)) => img,
-                Some(Err(e)) if target.path.exists() => {
-                    fail(&mut out, format!("target unreadable: {e}"), &target.shown);
-                    return out;
-                }
-                _ => {
-                    fail(&mut out, "target missing".into(), &target.shown);
-                    return out;
-                }
-            };
-            let (src, source_note, colour_ok) = match predicted {
-                Predicted::Exr { src, .. } => (src, "EXR tags", true),
-                Predicted::Png { src } => (src, "PNG, approximate", false),
-                Predicted::Preview { src } => (src, "preview PNG", true),
-            };
-            if !src.path.exists() {
-                fail(&mut out, "missing".into(), &src.shown);
-                return out;
-            }
-            let shown = &src.shown;
-            let aspect = f64::from(target_img.width()) / f64::from(target_img.height().max(1));
-            let pred = match predicted {
-                Predicted::Exr { src, view } => images::exr_view(&src.path, view, cfg),
-                Predicted::Png { src } => images::load(&src.path).map(|img| {
-                    let tol = cfg.render_background_tolerance;
-                    images::foreground(&img, img.width(), img.height(), tol, cfg)
-                }),
-                Predicted::Preview { src } => images::load(&src.path).map(|img| {
-                    let img = images::preview_render_half(&img, aspect);
-                    let tol = cfg.background_tolerance;
-                    images::foreground(&img, img.width(), img.height(), tol, cfg)
-                }),
-            };
-            let pred = match pred {
-                Ok(p) if p.width > 0 && p.height > 0 => p,
-                Ok(_) => {
-                    fail(&mut out, "empty image".into(), shown);
-                    return out;
-                }
-                Err(e) => {
-                    fail(&mut out, format!("unreadable: {e}"), shown);
-                    return out;
-                }
-            };
-            let target_mask = images::foreground(
-                target_img,
-                pred.width,
-                pred.height,
-                cfg.background_tolerance,
-                cfg,
-            );
-            let (mask_map, colour_map, stats) = images::error_maps(&pred, &target_mask, cfg);
-            let recorded = recorded_ss
-                .map(|s| format!(" · recorded {s:.3}"))
-                .unwrap_or_default();
-            let mask_caption = format!(
-                "{mask_caption}<br />IoU {:.3}{recorded} <span class=\"ci\">({source_note})</span>",
-                stats.iou
-            );
-            let stem = dest_stem
-                .file_name()
-                .unwrap_or_default()
-                .to_string_lossy()
-                .into_owned();
-            let mask_dest = dest_stem.with_file_name(format!("{stem}_err_mask.png"));
-            match write_asset(
-                out_dir,
-                &mask_dest,
-                &DynamicImage::ImageRgba8(mask_map),
-                None,
-                cfg,
-            ) {
-                Ok((full, thumb)) => {
-                    out.images += 1 + usize::from(full != thumb);
-                    out.cells.push(figure(&full, &thumb, &mask_caption, "map"));
-                }
-                Err(e) => out.cells.push(placeholder(
-                    &format!("cannot write: {e}"),
-                    &mask_dest.to_string_lossy(),
-                    &mask_caption,
-                )),
-            }
-            if colour_ok && (pred.rgb_is_albedo || matches!(predicted, Predicted::Preview { .. })) {
-                let colour_caption = format!(
-                    "{colour_caption}<br />CS {}",
-                    stats
-                        .colour_error
-                        .map(|c| format!("{c:.3}"))
-                        .unwrap_or_else(|| "– (P ∩ T empty)".into())
-                );
-                let dest = dest_stem.with_file_name(format!("{stem}_err_colour.png"));
-                match write_asset(
-                    out_dir,
-                    &dest,
-                    &DynamicImage::ImageRgba8(colour_map),
-                    None,
-                    cfg,
-                ) {
-                    Ok((full, thumb)) => {
-                        out.images += 1 + usize::from(full != thumb);
-                        out.cells
-                            .push(figure(&full, &thumb, &colour_caption, "map"));
-                    }
-                    Err(e) => out.cells.push(placeholder(
-                        &format!("cannot write: {e}"),
-                        &dest.to_string_lossy(),
-                        &colour_caption,
-                    )),
-                }
-            }
-        }
-    }
-    out
 }

@@ -2,9 +2,38 @@
 //! (mask agreement and colour error) computed from the path tracer's AOVs or from PNGs.
 
 use crate::config::ReportConfig;
+use formats::aov::AovError;
+use formats::target::ForegroundRule;
 use image::{imageops::FilterType, DynamicImage, Rgba, RgbaImage};
+use scenes::ViewKind;
 use std::io::Cursor;
 use std::path::Path;
+
+/// Why an image of the gallery could not be used. The text is what the gallery's placeholder
+/// shows after "unreadable: " (the caller names the file).
+#[derive(Debug, thiserror::Error)]
+pub enum ImageError {
+    #[error(transparent)]
+    Image(#[from] image::ImageError),
+    /// An EXR without the view's tag channel.
+    #[error("no `{0}` channel")]
+    MissingChannel(String),
+    #[error("{0}")]
+    Exr(String),
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
+
+impl From<AovError> for ImageError {
+    fn from(e: AovError) -> Self {
+        match e {
+            AovError::MissingChannel { channel, .. } => ImageError::MissingChannel(channel),
+            AovError::Read { message, .. } | AovError::Write { message, .. } => {
+                ImageError::Exr(message)
+            }
+        }
+    }
+}
 
 /// Mask agreement colours: both masks, predicted only (stray material), target only (missing
 /// material), neither.
@@ -25,8 +54,8 @@ const RAMP: [[f32; 3]; 5] = [
 ];
 
 /// Opens an image; the error text says what is wrong (the caller names the file).
-pub fn load(path: &Path) -> Result<DynamicImage, String> {
-    image::open(path).map_err(|e| e.to_string())
+pub fn load(path: &Path) -> Result<DynamicImage, ImageError> {
+    Ok(image::open(path)?)
 }
 
 /// The left half of an optimizer preview, which shows the design's render left of its target
@@ -44,10 +73,9 @@ pub fn preview_render_half(img: &DynamicImage, target_aspect: f64) -> DynamicIma
 }
 
 /// PNG bytes of an image.
-pub fn encode_png(img: &RgbaImage) -> Result<Vec<u8>, String> {
+pub fn encode_png(img: &RgbaImage) -> Result<Vec<u8>, ImageError> {
     let mut bytes = Vec::new();
-    img.write_to(&mut Cursor::new(&mut bytes), image::ImageFormat::Png)
-        .map_err(|e| e.to_string())?;
+    img.write_to(&mut Cursor::new(&mut bytes), image::ImageFormat::Png)?;
     Ok(bytes)
 }
 
@@ -80,36 +108,9 @@ pub struct MaskedImage {
     pub rgb_is_albedo: bool,
 }
 
-/// The median colour of the image's one-pixel border: the background of a picture whose
-/// subject does not touch every edge.
-fn border_colour(img: &RgbaImage) -> [u8; 3] {
-    let (w, h) = img.dimensions();
-    let mut channels: [Vec<u8>; 3] = Default::default();
-    let mut push = |x: u32, y: u32| {
-        let p = img.get_pixel(x, y).0;
-        for c in 0..3 {
-            channels[c].push(p[c]);
-        }
-    };
-    for x in 0..w {
-        push(x, 0);
-        push(x, h - 1);
-    }
-    for y in 0..h {
-        push(0, y);
-        push(w - 1, y);
-    }
-    let mut out = [0u8; 3];
-    for c in 0..3 {
-        channels[c].sort_unstable();
-        out[c] = channels[c][channels[c].len() / 2];
-    }
-    out
-}
-
 /// Foreground of a picture: by alpha (> `cfg.target_alpha_threshold`) when it has transparent
 /// pixels, otherwise every pixel farther than `tolerance` (max over RGB, in [0, 1]) from the
-/// border's median colour, as the optimizer segments its targets. The image is first
+/// border's median colour: the segmentation rule of `formats::target`. The image is first
 /// resampled to `width × height` (the render size).
 pub fn foreground(
     img: &DynamicImage,
@@ -118,35 +119,22 @@ pub fn foreground(
     tolerance: f32,
     cfg: &ReportConfig,
 ) -> MaskedImage {
+    // The rule is decided on the whole picture (formats::target, as the optimizer segments
+    // its targets), then applied to the resampled pixels.
+    let rule = ForegroundRule::of_image(img, cfg.target_alpha_threshold, tolerance);
     let rgba = img.to_rgba8();
-    let has_alpha = rgba.pixels().any(|p| p.0[3] < 255);
-    let background = border_colour(&rgba);
     let resized = if rgba.dimensions() == (width, height) {
         rgba
     } else {
         image::imageops::resize(&rgba, width, height, FilterType::Triangle)
     };
-    let alpha_min = cfg.target_alpha_threshold * 255.0;
-    let tol = tolerance * 255.0;
     let n = (width * height) as usize;
     let mut mask = Vec::with_capacity(n);
     let mut rgb = Vec::with_capacity(n);
     for p in resized.pixels() {
-        let [r, g, b, a] = p.0;
-        let fg = if has_alpha {
-            f32::from(a) > alpha_min
-        } else {
-            (0..3)
-                .map(|c| (f32::from(p.0[c]) - f32::from(background[c])).abs())
-                .fold(0.0, f32::max)
-                > tol
-        };
-        mask.push(fg);
-        rgb.push([
-            f32::from(r) / 255.0,
-            f32::from(g) / 255.0,
-            f32::from(b) / 255.0,
-        ]);
+        let [r, g, b, a] = p.0.map(|v| f32::from(v) / 255.0);
+        mask.push(rule.is_foreground([r, g, b, a]));
+        rgb.push([r, g, b]);
     }
     MaskedImage {
         width,
@@ -157,50 +145,23 @@ pub fn foreground(
     }
 }
 
-/// The predicted mask and albedo of one view from the path tracer's EXR: channel
-/// `tag.<view>` (> `tag_threshold`) and `albedo.R/G/B`. Channel names are matched with and
-/// without the layer name as prefix.
-pub fn exr_view(path: &Path, view: &str, cfg: &ReportConfig) -> Result<MaskedImage, String> {
-    let image = exr::prelude::read_all_flat_layers_from_file(path).map_err(|e| e.to_string())?;
-    let tag_name = format!("tag.{view}");
-    let mut tag = None;
-    let mut albedo: [Option<Vec<f32>>; 3] = [None, None, None];
-    let mut size = (0usize, 0usize);
-    for layer in &image.layer_data {
-        let prefix = layer
-            .attributes
-            .layer_name
-            .as_ref()
-            .map(|n| format!("{n}."))
-            .unwrap_or_default();
-        for ch in &layer.channel_data.list {
-            let short = ch.name.to_string();
-            let full = format!("{prefix}{short}");
-            let is = |want: &str| short == want || full == want;
-            let values = || ch.sample_data.values_as_f32().collect::<Vec<f32>>();
-            if is(&tag_name) {
-                tag = Some(values());
-                size = (layer.size.0, layer.size.1);
-            }
-            for (c, suffix) in ["R", "G", "B"].iter().enumerate() {
-                if is(&format!("albedo.{suffix}")) {
-                    albedo[c] = Some(values());
-                }
-            }
-        }
-    }
-    let tag = tag.ok_or_else(|| format!("no `{tag_name}` channel"))?;
-    let n = size.0 * size.1;
-    let mask = tag.iter().map(|&t| t > cfg.tag_threshold).collect();
-    let (rgb, rgb_is_albedo) = match albedo {
-        [Some(r), Some(g), Some(b)] if r.len() == n && g.len() == n && b.len() == n => {
-            ((0..n).map(|i| [r[i], g[i], b[i]]).collect(), true)
-        }
-        _ => (vec![[0.0; 3]; n], false),
+/// The predicted mask and albedo of one view from the path tracer's EXR (read through
+/// `formats::aov`): channel `tag.<view>` (> the metrics' `tag_threshold`) and `albedo.R/G/B`.
+pub fn exr_view(
+    path: &Path,
+    view: ViewKind,
+    cfg: &ReportConfig,
+) -> Result<MaskedImage, ImageError> {
+    let aov = formats::aov::read_tag_albedo(path, view)?;
+    let n = aov.width * aov.height;
+    let mask = metrics::mask_above(&aov.tag, cfg.metrics.tag_threshold);
+    let (rgb, rgb_is_albedo) = match aov.albedo {
+        Some(albedo) => (albedo, true),
+        None => (vec![[0.0; 3]; n], false),
     };
     Ok(MaskedImage {
-        width: size.0 as u32,
-        height: size.1 as u32,
+        width: aov.width as u32,
+        height: aov.height as u32,
         mask,
         rgb,
         rgb_is_albedo,
@@ -234,8 +195,6 @@ pub fn error_maps(
     let (w, h) = (predicted.width, predicted.height);
     let mut mask_map = RgbaImage::new(w, h);
     let mut colour_map = RgbaImage::new(w, h);
-    let (mut both, mut p_only, mut t_only) = (0usize, 0usize, 0usize);
-    let mut err_sum = 0.0f64;
     for (i, (m, c)) in mask_map
         .pixels_mut()
         .zip(colour_map.pixels_mut())
@@ -248,32 +207,26 @@ pub fn error_maps(
             (false, true) => TARGET_ONLY,
             (false, false) => NEITHER,
         });
-        *c = Rgba(OUTSIDE);
-        match (p, t) {
-            (true, true) => {
-                both += 1;
-                let a = predicted.rgb[i];
-                let b = target.rgb[i];
-                let e = ((a[0] - b[0]).abs() + (a[1] - b[1]).abs() + (a[2] - b[2]).abs()) / 3.0;
-                err_sum += f64::from(e);
-                *c = Rgba(ramp(e / cfg.colour_error_full_scale));
-            }
-            (true, false) => p_only += 1,
-            (false, true) => t_only += 1,
-            (false, false) => {}
-        }
-    }
-    let union = both + p_only + t_only;
-    let stats = MapStats {
-        both,
-        predicted_only: p_only,
-        target_only: t_only,
-        iou: if union == 0 {
-            1.0
+        *c = Rgba(if p && t {
+            let e = metrics::colour_difference(predicted.rgb[i], target.rgb[i]) / 3.0;
+            ramp(e / cfg.colour_error_full_scale)
         } else {
-            both as f64 / union as f64
-        },
-        colour_error: (both > 0).then(|| err_sum / both as f64),
+            OUTSIDE
+        });
+    }
+    // The numbers are the metrics crate's (the one owner of IoU and colour error).
+    let counts = metrics::mask_counts(&predicted.mask, &target.mask);
+    let stats = MapStats {
+        both: counts.intersection,
+        predicted_only: counts.predicted - counts.intersection,
+        target_only: counts.target - counts.intersection,
+        iou: metrics::shape_score(&predicted.mask, &target.mask),
+        colour_error: metrics::colour_error(
+            &predicted.mask,
+            &target.mask,
+            &predicted.rgb,
+            &target.rgb,
+        ),
     };
     (mask_map, colour_map, stats)
 }
@@ -385,13 +338,14 @@ mod tests {
         );
         Image::from_layer(layer).write().to_file(&path).unwrap();
         let cfg = ReportConfig::default();
-        let m = exr_view(&path, "mirror", &cfg).unwrap();
+        let m = exr_view(&path, ViewKind::Mirror, &cfg).unwrap();
         assert_eq!((m.width, m.height), (3, 2));
         assert_eq!(m.mask, vec![true, true, false, false, true, false]);
         assert!(m.rgb_is_albedo);
         assert_eq!(m.rgb[4], [0.25, 0.5, 0.75]);
-        assert!(exr_view(&path, "hero", &cfg)
+        assert!(exr_view(&path, ViewKind::Hero, &cfg)
             .unwrap_err()
+            .to_string()
             .contains("tag.hero"));
     }
 }

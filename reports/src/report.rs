@@ -65,9 +65,9 @@ pub fn write_report_with(
     cfg: &ReportConfig,
     progress: bool,
 ) -> Result<ReportSummary, ReportError> {
-    cfg.validate().map_err(|message| ReportError::Invalid {
+    cfg.validate().map_err(|e| ReportError::Invalid {
         path: PathBuf::from("report config"),
-        message,
+        message: e.0,
     })?;
     let results = bench_dir.join("results.jsonl");
     let records = metrics::read_results_jsonl(&results)?;

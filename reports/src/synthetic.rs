@@ -2,7 +2,10 @@
 //! shapes) for tests of the report and of commands that consume it. The numbers in the records
 //! are computed from the drawn masks, so tables, plots and error maps agree with each other.
 
+use crate::error::ReportError;
+use formats::aov::Aovs;
 use metrics::{BenchRecord, Printability, ViewMetrics};
+use scenes::ViewKind;
 use std::path::Path;
 
 use image::{Rgba, RgbaImage};
@@ -89,52 +92,50 @@ fn iou(a: &[bool], b: &[bool]) -> f64 {
     }
 }
 
-fn write_png(dir: &Path, rel: &str, img: &RgbaImage, omit: &[String]) -> std::io::Result<()> {
+fn write_png(dir: &Path, rel: &str, img: &RgbaImage, omit: &[String]) -> Result<(), ReportError> {
     if omit.iter().any(|o| o == rel) {
         return Ok(());
     }
-    let bytes = crate::images::encode_png(img).map_err(std::io::Error::other)?;
-    scenes::atomic::write_bytes(&dir.join(rel), &bytes)
+    let path = dir.join(rel);
+    let bytes = crate::images::encode_png(img).map_err(|e| ReportError::Image {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    scenes::atomic::write_bytes(&path, &bytes).map_err(|e| ReportError::io(&path, e))
 }
 
+/// The AOVs of one view through the one layout owner, `formats::aov`: the view's tag and the
+/// albedo on the mask, grey radiance, the other channels 0.
 fn write_exr(
     path: &Path,
-    tag_name: &str,
+    view: ViewKind,
     mask: &[bool],
     rgb: [u8; 3],
     size: u32,
-) -> Result<(), String> {
-    use exr::prelude::*;
-    let n = (size * size) as usize;
-    let tag: Vec<f32> = mask.iter().map(|&m| if m { 1.0 } else { 0.0 }).collect();
-    let ch = |c: usize| -> Vec<f32> {
-        mask.iter()
-            .map(|&m| if m { f32::from(rgb[c]) / 255.0 } else { 0.0 })
-            .collect()
+) -> Result<(), ReportError> {
+    let mut aovs = Aovs::new(size as usize, size as usize);
+    let albedo = rgb.map(|c| f32::from(c) / 255.0);
+    let tag = match view {
+        ViewKind::Direct => &mut aovs.tag_direct,
+        _ => &mut aovs.tag_mirror,
     };
-    let channels = AnyChannels::sort(SmallVec::from_vec(vec![
-        AnyChannel::new(tag_name, FlatSamples::F32(tag)),
-        AnyChannel::new("albedo.R", FlatSamples::F32(ch(0))),
-        AnyChannel::new("albedo.G", FlatSamples::F32(ch(1))),
-        AnyChannel::new("albedo.B", FlatSamples::F32(ch(2))),
-        AnyChannel::new("rgb.R", FlatSamples::F32(vec![0.5; n])),
-    ]));
-    let layer = Layer::new(
-        (size as usize, size as usize),
-        LayerAttributes::default(),
-        Encoding::FAST_LOSSLESS,
-        channels,
-    );
-    Image::from_layer(layer)
-        .write()
-        .to_file(path)
-        .map_err(|e| e.to_string())
+    for (i, &m) in mask.iter().enumerate() {
+        if m {
+            tag[i] = 1.0;
+            aovs.albedo[i] = albedo;
+        }
+    }
+    aovs.rgb.fill([0.5; 3]);
+    aovs.write_exr(path).map_err(|e| ReportError::Image {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 /// Writes the bench folder (`results.jsonl`, `targets/`, `designs/`, `renders/`) and returns
 /// the records it wrote.
-pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>, String> {
-    let io = |e: std::io::Error| e.to_string();
+pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>, ReportError> {
+    let io = |e: std::io::Error| ReportError::io(dir, e);
     let size = spec.size;
     let mut records = Vec::new();
     for (p, (pair_id, category)) in spec.pairs.iter().enumerate() {
@@ -144,7 +145,7 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
         let mirror = format!("targets/{pslug}_mirror.png");
         for (v, rel) in [&front, &mirror].iter().enumerate() {
             let img = paint(size, &targets[v], colour(p, v), Some([255, 255, 255]));
-            write_png(dir, rel, &img, &spec.omit).map_err(io)?;
+            write_png(dir, rel, &img, &spec.omit)?;
         }
         for (k, config) in spec.configs.iter().enumerate() {
             let cslug = crate::html::slug(config);
@@ -152,7 +153,7 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
             let render_dir = format!("renders/{pslug}/{cslug}");
             // Worse configs are shifted further from the target.
             let offset = (k as i32) * 3;
-            for (v, view) in ["direct", "mirror"].iter().enumerate() {
+            for (v, view) in [ViewKind::Direct, ViewKind::Mirror].iter().enumerate() {
                 // As the optimizer writes them: [design render | target], on white.
                 let m = shape_mask(size, p, v, offset / 2);
                 let render = paint(size, &m, colour(p, v), Some([255, 255, 255]));
@@ -165,8 +166,7 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
                     &format!("{design_dir}/preview_{view}.png"),
                     &img,
                     &spec.omit,
-                )
-                .map_err(io)?;
+                )?;
             }
             let design = serde_json::json!({
                 "method": if config == "SA" { "sa" } else { "automia" },
@@ -184,7 +184,7 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
             for a in 0..spec.angles {
                 let elevation = 35.0 + 15.0 * a as f64 / (spec.angles.max(2) - 1) as f64;
                 let azimuth = -10.0 + 20.0 * ((a * 7 + p) % 5) as f64 / 4.0;
-                for (v, view) in ["direct", "mirror"].iter().enumerate() {
+                for (v, view) in [ViewKind::Direct, ViewKind::Mirror].iter().enumerate() {
                     let m = shape_mask(size, p, v, offset + a as i32);
                     let img = paint(size, &m, colour(p, v), Some([16, 16, 20]));
                     write_png(
@@ -192,18 +192,11 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
                         &format!("{render_dir}/angle{a:02}_{view}.png"),
                         &img,
                         &spec.omit,
-                    )
-                    .map_err(io)?;
+                    )?;
                     let exr_rel = format!("{render_dir}/angle{a:02}_{view}.exr");
                     if k == 0 && spec.exr_for_first && !spec.omit.contains(&exr_rel) {
                         std::fs::create_dir_all(dir.join(&render_dir)).map_err(io)?;
-                        write_exr(
-                            &dir.join(&exr_rel),
-                            &format!("tag.{view}"),
-                            &m,
-                            colour(p, v),
-                            size,
-                        )?;
+                        write_exr(&dir.join(&exr_rel), *view, &m, colour(p, v), size)?;
                     }
                     let ss = iou(&m, &targets[v]);
                     views.push(ViewMetrics {
@@ -225,8 +218,7 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
                     &format!("{render_dir}/angle{a:02}_hero.png"),
                     &hero,
                     &spec.omit,
-                )
-                .map_err(io)?;
+                )?;
             }
             let mean = |f: &dyn Fn(&ViewMetrics) -> f64| {
                 views.iter().map(f).sum::<f64>() / views.len().max(1) as f64
@@ -283,11 +275,6 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
             records.push(failed);
         }
     }
-    let mut lines = String::new();
-    for r in &records {
-        lines.push_str(&serde_json::to_string(r).map_err(|e| e.to_string())?);
-        lines.push('\n');
-    }
-    scenes::atomic::write_bytes(&dir.join("results.jsonl"), lines.as_bytes()).map_err(io)?;
+    metrics::write_results(&dir.join("results.jsonl"), &records)?;
     Ok(records)
 }

@@ -24,7 +24,16 @@ const RAW_TEXT: [&str; 2] = ["script", "style"];
 
 /// Checks `text`; on success returns the elements in document order, on failure the byte
 /// offset and what is wrong.
-pub fn check_well_formed(text: &str) -> Result<Vec<Element>, String> {
+pub fn check_well_formed(text: &str) -> Result<Vec<Element>, XmlError> {
+    check(text).map_err(XmlError)
+}
+
+/// Where and why a text is not well-formed XML (byte offset and problem, in words).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct XmlError(pub String);
+
+fn check(text: &str) -> Result<Vec<Element>, String> {
     let bytes = text.as_bytes();
     let mut stack: Vec<String> = Vec::new();
     let mut elements = Vec::new();
