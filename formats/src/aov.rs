@@ -329,4 +329,20 @@ mod tests {
         let e = read_aovs(&p).unwrap_err().to_string();
         assert!(e.contains("rgb.exr") && e.contains("`G`"), "{e}");
     }
+
+    #[test]
+    fn partial_read_takes_the_view_tag_and_albedo() {
+        let mut a = Aovs::new(2, 1);
+        a.tag_mirror = vec![0.75, 0.0];
+        a.albedo[0] = [0.25, 0.5, 1.0];
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("v.exr");
+        a.write_exr(&p).unwrap();
+        let v = read_tag_albedo(&p, ViewKind::Mirror).unwrap();
+        assert_eq!((v.width, v.height), (2, 1));
+        assert_eq!(v.tag, vec![0.75, 0.0]);
+        assert_eq!(v.albedo.unwrap()[0], [0.25, 0.5, 1.0]);
+        let e = read_tag_albedo(&p, ViewKind::Hero).unwrap_err().to_string();
+        assert!(e.contains("`tag.hero`"), "{e}");
+    }
 }
