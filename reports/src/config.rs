@@ -112,12 +112,9 @@ impl ReportConfig {
 
     /// Checks ranges; returns the first problem in words.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.check().map_err(ConfigError)
-    }
-
-    fn check(&self) -> Result<(), String> {
+        let bad = |message: String| Err(ConfigError(message));
         if self.thumb_px < 16 {
-            return Err(format!("thumb_px = {} is below 16 pixels", self.thumb_px));
+            return bad(format!("thumb_px = {} is below 16 pixels", self.thumb_px));
         }
         for (name, v) in [
             ("metrics.tag_threshold", self.metrics.tag_threshold),
@@ -129,23 +126,23 @@ impl ReportConfig {
             ),
         ] {
             if v.is_nan() || v <= 0.0 || v >= 1.0 {
-                return Err(format!("{name} = {v} must lie strictly between 0 and 1"));
+                return bad(format!("{name} = {v} must lie strictly between 0 and 1"));
             }
         }
         if self.colour_error_full_scale.is_nan() || self.colour_error_full_scale <= 0.0 {
-            return Err(format!(
+            return bad(format!(
                 "colour_error_full_scale = {} must be > 0",
                 self.colour_error_full_scale
             ));
         }
         if self.elevation_bins == 0 {
-            return Err("elevation_bins must be at least 1".into());
+            return bad("elevation_bins must be at least 1".into());
         }
         if self.min_wall_mm.is_nan() || self.min_wall_mm < 0.0 {
-            return Err(format!("min_wall_mm = {} must be >= 0", self.min_wall_mm));
+            return bad(format!("min_wall_mm = {} must be >= 0", self.min_wall_mm));
         }
         if self.plot_size.0 < 200 || self.plot_size.1 < 150 {
-            return Err(format!(
+            return bad(format!(
                 "plot_size = {:?} is too small (at least 200 × 150)",
                 self.plot_size
             ));
@@ -159,7 +156,7 @@ impl ReportConfig {
             ("regression.time_rel", r.time_rel),
         ] {
             if v.is_nan() || v < 0.0 {
-                return Err(format!("{name} = {v} must be >= 0"));
+                return bad(format!("{name} = {v} must be >= 0"));
             }
         }
         Ok(())

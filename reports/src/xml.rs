@@ -25,7 +25,7 @@ const RAW_TEXT: [&str; 2] = ["script", "style"];
 /// Checks `text`; on success returns the elements in document order, on failure the byte
 /// offset and what is wrong.
 pub fn check_well_formed(text: &str) -> Result<Vec<Element>, XmlError> {
-    check(text).map_err(XmlError)
+    check(text)
 }
 
 /// Where and why a text is not well-formed XML (byte offset and problem, in words).
@@ -33,7 +33,17 @@ pub fn check_well_formed(text: &str) -> Result<Vec<Element>, XmlError> {
 #[error("{0}")]
 pub struct XmlError(pub String);
 
-fn check(text: &str) -> Result<Vec<Element>, String> {
+impl From<String> for XmlError {
+    fn from(message: String) -> Self {
+        XmlError(message)
+    }
+}
+
+fn err<T>(message: impl Into<String>) -> Result<T, XmlError> {
+    Err(XmlError(message.into()))
+}
+
+fn check(text: &str) -> Result<Vec<Element>, XmlError> {
     let bytes = text.as_bytes();
     let mut stack: Vec<String> = Vec::new();
     let mut elements = Vec::new();
@@ -62,9 +72,9 @@ fn check(text: &str) -> Result<Vec<Element>, String> {
                     match stack.pop() {
                         Some(open) if open == name => {}
                         Some(open) => {
-                            return Err(format!("{i}: </{name}> closes <{open}>"));
+                            return err(format!("{i}: </{name}> closes <{open}>"));
                         }
-                        None => return Err(format!("{i}: </{name}> without a start tag")),
+                        None => return err(format!("{i}: </{name}> without a start tag")),
                     }
                     i += 2 + end + 1;
                 } else {
@@ -95,10 +105,10 @@ fn check(text: &str) -> Result<Vec<Element>, String> {
         }
     }
     if let Some(open) = stack.last() {
-        return Err(format!("end of input: <{open}> is never closed"));
+        return err(format!("end of input: <{open}> is never closed"));
     }
     if roots != 1 {
-        return Err(format!("{roots} root elements, expected one"));
+        return err(format!("{roots} root elements, expected one"));
     }
     Ok(elements)
 }
@@ -109,14 +119,14 @@ fn is_name_byte(b: u8) -> bool {
 
 /// Parses `<name attr="v" ...>` or `.../>`; returns the element, whether it closed itself,
 /// and its length in bytes.
-fn parse_start_tag(s: &str) -> Result<(Element, bool, usize), String> {
+fn parse_start_tag(s: &str) -> Result<(Element, bool, usize), XmlError> {
     let b = s.as_bytes();
     let mut i = 1;
     while i < b.len() && is_name_byte(b[i]) {
         i += 1;
     }
     if i == 1 {
-        return Err("raw `<` in text".into());
+        return err("raw `<` in text");
     }
     let name = s[1..i].to_string();
     let mut attrs: Vec<(String, String)> = Vec::new();
@@ -126,13 +136,13 @@ fn parse_start_tag(s: &str) -> Result<(Element, bool, usize), String> {
             i += 1;
         }
         match b.get(i) {
-            None => return Err(format!("<{name}> is not terminated")),
+            None => return err(format!("<{name}> is not terminated")),
             Some(b'>') => return Ok((Element { name, attrs }, false, i + 1)),
             Some(b'/') if b.get(i + 1) == Some(&b'>') => {
                 return Ok((Element { name, attrs }, true, i + 2))
             }
             Some(_) if ws == i => {
-                return Err(format!("<{name}>: attributes must be separated by spaces"))
+                return err(format!("<{name}>: attributes must be separated by spaces"))
             }
             Some(_) => {}
         }
@@ -141,39 +151,39 @@ fn parse_start_tag(s: &str) -> Result<(Element, bool, usize), String> {
             i += 1;
         }
         if start == i {
-            return Err(format!("<{name}>: bad character in tag"));
+            return err(format!("<{name}>: bad character in tag"));
         }
         let key = s[start..i].to_string();
         if b.get(i) != Some(&b'=') {
-            return Err(format!("<{name}>: attribute `{key}` has no value"));
+            return err(format!("<{name}>: attribute `{key}` has no value"));
         }
         i += 1;
         let quote = match b.get(i) {
             Some(&q) if q == b'"' || q == b'\'' => q,
-            _ => return Err(format!("<{name}>: attribute `{key}` is not quoted")),
+            _ => return err(format!("<{name}>: attribute `{key}` is not quoted")),
         };
         i += 1;
         let vstart = i;
         while i < b.len() && b[i] != quote {
             if b[i] == b'<' {
-                return Err(format!("<{name}>: raw `<` in attribute `{key}`"));
+                return err(format!("<{name}>: raw `<` in attribute `{key}`"));
             }
             i += 1;
         }
         if i >= b.len() {
-            return Err(format!("<{name}>: attribute `{key}` is not terminated"));
+            return err(format!("<{name}>: attribute `{key}` is not terminated"));
         }
         let raw = &s[vstart..i];
         i += 1;
         if attrs.iter().any(|(k, _)| *k == key) {
-            return Err(format!("<{name}>: duplicate attribute `{key}`"));
+            return err(format!("<{name}>: duplicate attribute `{key}`"));
         }
         attrs.push((key, decode_entities(raw)?));
     }
 }
 
 /// Length of a valid entity reference at the start of `s` (`&amp;`, `&#39;`, `&#x2212;`).
-fn check_entity(s: &str) -> Result<usize, String> {
+fn check_entity(s: &str) -> Result<usize, XmlError> {
     let end = s
         .find(';')
         .filter(|&e| e <= 10)
@@ -192,11 +202,11 @@ fn check_entity(s: &str) -> Result<usize, String> {
     if ok {
         Ok(end + 1)
     } else {
-        Err(format!("unknown entity `&{body};`"))
+        err(format!("unknown entity `&{body};`"))
     }
 }
 
-fn decode_entities(raw: &str) -> Result<String, String> {
+fn decode_entities(raw: &str) -> Result<String, XmlError> {
     let mut out = String::with_capacity(raw.len());
     let mut rest = raw;
     while let Some(pos) = rest.find('&') {
