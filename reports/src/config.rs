@@ -2,6 +2,7 @@
 //! the field names).
 
 use crate::error::ReportError;
+use metrics::MetricsConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -14,9 +15,10 @@ pub struct ReportConfig {
     /// keep their full-size copy for the lightbox. Default 320 (256 px renders are shown as
     /// they are).
     pub thumb_px: u32,
-    /// A predicted mask pixel is set where the path tracer's `tag.direct` / `tag.mirror` AOV
-    /// exceeds this (DESIGN.md §6 uses 0.5). Default 0.5.
-    pub tag_threshold: f32,
+    /// The metrics' thresholds (one owner, `metrics::MetricsConfig`; TOML section
+    /// `[metrics]`): a predicted mask pixel is set where the path tracer's `tag.direct` /
+    /// `tag.mirror` AOV exceeds `metrics.tag_threshold` (DESIGN.md §6 uses 0.5). Default 0.5.
+    pub metrics: MetricsConfig,
     /// A pixel is foreground where its alpha exceeds this, for images with a transparent
     /// pixel (as the optimizer's targets). Default 0.5.
     pub target_alpha_threshold: f32,
@@ -45,7 +47,7 @@ impl Default for ReportConfig {
     fn default() -> Self {
         ReportConfig {
             thumb_px: 320,
-            tag_threshold: 0.5,
+            metrics: MetricsConfig::default(),
             target_alpha_threshold: 0.5,
             background_tolerance: 0.1,
             render_background_tolerance: 0.25,
@@ -57,6 +59,11 @@ impl Default for ReportConfig {
         }
     }
 }
+
+/// A setting out of its range, in words (the first problem found).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ConfigError(pub String);
 
 /// Smallest change of each metric that counts as a regression even when the confidence
 /// intervals are narrower (deterministic runs give CI 0 with one pair).
@@ -96,20 +103,21 @@ impl ReportConfig {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
-        config.validate().map_err(|message| ReportError::Invalid {
+        config.validate().map_err(|e| ReportError::Invalid {
             path: path.to_path_buf(),
-            message,
+            message: e.0,
         })?;
         Ok(config)
     }
 
     /// Checks ranges; returns the first problem in words.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |message: String| Err(ConfigError(message));
         if self.thumb_px < 16 {
-            return Err(format!("thumb_px = {} is below 16 pixels", self.thumb_px));
+            return bad(format!("thumb_px = {} is below 16 pixels", self.thumb_px));
         }
         for (name, v) in [
-            ("tag_threshold", self.tag_threshold),
+            ("metrics.tag_threshold", self.metrics.tag_threshold),
             ("target_alpha_threshold", self.target_alpha_threshold),
             ("background_tolerance", self.background_tolerance),
             (
@@ -118,23 +126,23 @@ impl ReportConfig {
             ),
         ] {
             if v.is_nan() || v <= 0.0 || v >= 1.0 {
-                return Err(format!("{name} = {v} must lie strictly between 0 and 1"));
+                return bad(format!("{name} = {v} must lie strictly between 0 and 1"));
             }
         }
         if self.colour_error_full_scale.is_nan() || self.colour_error_full_scale <= 0.0 {
-            return Err(format!(
+            return bad(format!(
                 "colour_error_full_scale = {} must be > 0",
                 self.colour_error_full_scale
             ));
         }
         if self.elevation_bins == 0 {
-            return Err("elevation_bins must be at least 1".into());
+            return bad("elevation_bins must be at least 1".into());
         }
         if self.min_wall_mm.is_nan() || self.min_wall_mm < 0.0 {
-            return Err(format!("min_wall_mm = {} must be >= 0", self.min_wall_mm));
+            return bad(format!("min_wall_mm = {} must be >= 0", self.min_wall_mm));
         }
         if self.plot_size.0 < 200 || self.plot_size.1 < 150 {
-            return Err(format!(
+            return bad(format!(
                 "plot_size = {:?} is too small (at least 200 × 150)",
                 self.plot_size
             ));
@@ -148,7 +156,7 @@ impl ReportConfig {
             ("regression.time_rel", r.time_rel),
         ] {
             if v.is_nan() || v < 0.0 {
-                return Err(format!("{name} = {v} must be >= 0"));
+                return bad(format!("{name} = {v} must be >= 0"));
             }
         }
         Ok(())
