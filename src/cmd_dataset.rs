@@ -1,9 +1,9 @@
-//! `mia dataset`: writes the Mirror-2D-like benchmark set of image pairs (metrics::dataset).
+//! `mia dataset`: writes the Mirror-2D-like benchmark set of image pairs (the dataset crate).
 
 use crate::GlobalArgs;
 use anyhow::{Context, Result};
 use clap::Args;
-use metrics::dataset::{self, DatasetConfig};
+use dataset::DatasetConfig;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -17,7 +17,7 @@ pub struct DatasetArgs {
     /// Seed of the set (each pair's own seed is derived from it and recorded).
     #[arg(long, value_name = "S", default_value_t = 0)]
     pub seed: u64,
-    /// Dataset config (TOML, every field of metrics::dataset::DatasetConfig; defaults apply).
+    /// Dataset config (TOML, every field of dataset::DatasetConfig; defaults apply).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Image width and height in pixels (overrides the config).

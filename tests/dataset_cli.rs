@@ -116,7 +116,7 @@ fn ten_pairs_are_deterministic_complete_and_within_the_width_limit() {
         let mut widths = Vec::new();
         for key in ["front", "mirror"] {
             let path = a.join(p[key].as_str().unwrap());
-            let img = metrics::dataset::load_picture(&path).unwrap();
+            let img = dataset::load_picture(&path).unwrap();
             assert_eq!(img.dimensions(), (96, 96), "{}", path.display());
             assert_eq!(img.get_pixel(0, 0)[3], 0, "background must be transparent");
             let w = foreground_width(img.width(), img.height(), |x, y| img.get_pixel(x, y)[3]);

@@ -13,7 +13,7 @@ fn root() -> PathBuf {
 }
 
 fn draw(dir: &Path) -> (PathBuf, PathBuf) {
-    let (a, b) = optimizer::demo::write_demo_pair(dir, 96).unwrap();
+    let (a, b) = dataset::demo::write_demo_pair(dir, 96).unwrap();
     (a, b)
 }
 

@@ -82,10 +82,8 @@ const DEPTH: &str = "16";
 fn small_design(dir: &Path) -> PathBuf {
     let targets = dir.join("t");
     std::fs::create_dir_all(&targets).unwrap();
-    pipeline::demo_pair::sun(96)
-        .save(targets.join("a.png"))
-        .unwrap();
-    pipeline::demo_pair::star(96)
+    dataset::demo::sun(96).save(targets.join("a.png")).unwrap();
+    dataset::demo::gradient_star(96)
         .save(targets.join("b.png"))
         .unwrap();
     let design = dir.join("design");

@@ -38,10 +38,8 @@ fn p(path: &Path) -> &str {
 fn tiny_suite(dir: &Path) -> PathBuf {
     let t = dir.join("targets");
     std::fs::create_dir_all(&t).unwrap();
-    pipeline::demo_pair::sun(64)
-        .save(t.join("sun.png"))
-        .unwrap();
-    pipeline::demo_pair::star(64)
+    dataset::demo::sun(64).save(t.join("sun.png")).unwrap();
+    dataset::demo::gradient_star(64)
         .save(t.join("star.png"))
         .unwrap();
     let suite = dir.join("tiny.toml");

@@ -1,5 +1,6 @@
-//! Metrics of mirror-illusion designs (DESIGN.md §6), the paper's tables (§7) and the benchmark
-//! image set. The crate reads plain buffers and meshes: it needs no renderer.
+//! Metrics of mirror-illusion designs (DESIGN.md §6) and the paper's tables (§7). The crate
+//! reads plain buffers and meshes: it needs no renderer. (The benchmark image set is the
+//! `dataset` crate.)
 //!
 //! - [`ss`], [`cs`], [`nl`]: shape score, colour error and noise level of one view; each
 //!   module's docs state its formula. [`view::evaluate_view`] computes all three from the
@@ -9,10 +10,8 @@
 //!   area, bounding box, thinnest wall. [`topology`]: the edge adjacency both use.
 //! - [`stats`]: mean ± 95% confidence interval and the paired t-test (statrs).
 //! - [`results`]: the bench record format; [`tables`]: the paper's tables from records.
-//! - [`dataset`]: the Mirror-2D-like benchmark set of image pairs (`mia dataset`).
 
 pub mod cs;
-pub mod dataset;
 pub mod edt;
 pub mod error;
 pub mod nl;

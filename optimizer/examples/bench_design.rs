@@ -50,7 +50,7 @@ fn run() -> Result<(), String> {
     )
     .map_err(|e| e.to_string())?;
     let tmp = tempfile::tempdir().map_err(|e| e.to_string())?;
-    let (a, b) = optimizer::demo::write_demo_pair(tmp.path(), 256).map_err(|e| e.to_string())?;
+    let (a, b) = dataset::demo::write_demo_pair(tmp.path(), 256).map_err(|e| e.to_string())?;
     println!(
         "bench_design: grid {}³, {} iterations, method {}, {} threads, {} run(s)",
         cfg.grid,

@@ -21,7 +21,6 @@ pub mod checkpoint;
 pub mod components;
 pub mod config;
 pub mod decimate;
-pub mod demo;
 pub mod design;
 pub mod distance;
 pub mod error;

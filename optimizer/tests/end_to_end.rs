@@ -12,7 +12,7 @@ use optimizer::{run_design, run_design_resumable, DesignConfig, DesignError, Met
 use std::path::Path;
 
 fn demo(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
-    optimizer::demo::write_demo_pair(dir, 128).unwrap()
+    dataset::demo::write_demo_pair(dir, 128).unwrap()
 }
 
 fn scene() -> scenes::Scene {

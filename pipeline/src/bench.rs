@@ -80,7 +80,7 @@ pub fn suite_pairs(suite: &Suite, out_dir: &Path) -> Result<Vec<PairSpec>> {
         .collect();
     if let Some(d) = &suite.dataset {
         let dir = out_dir.join("dataset");
-        let manifest = metrics::dataset::generate(&dir, d.count, d.seed)
+        let manifest = dataset::generate(&dir, d.count, d.seed)
             .map_err(|e| anyhow::anyhow!("{}: dataset: {e}", suite.source.display()))?;
         for w in &manifest.warnings {
             eprintln!("warning: {w}");

@@ -84,8 +84,8 @@ pub fn run_demo(out_dir: &Path, config: &DemoConfig, progress: bool) -> Result<D
     let front = targets.join("front_sun.png");
     let mirror = targets.join("mirror_star.png");
     for (path, img) in [
-        (&front, crate::demo_pair::sun(config.target_size)),
-        (&mirror, crate::demo_pair::star(config.target_size)),
+        (&front, dataset::demo::sun(config.target_size)),
+        (&mirror, dataset::demo::gradient_star(config.target_size)),
     ] {
         scenes::atomic::write_via_path(path, |tmp: &Path| -> Result<()> {
             img.save_with_format(tmp, image::ImageFormat::Png)?;

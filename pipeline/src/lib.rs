@@ -5,7 +5,6 @@
 
 pub mod bench;
 pub mod demo;
-pub mod demo_pair;
 pub mod eval;
 pub mod nightly;
 pub mod results_file;
