@@ -4,10 +4,9 @@
 use crate::GlobalArgs;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
-use pathtracer::compare::CompareConfig;
-use pathtracer::mitsuba::{export_scene, MitsubaExportOptions};
-use pathtracer::mitsuba_runner::{
-    compare_views, speed_compare, uncoloured_linear, CompareSettings, MitsubaRunner,
+use mitsuba::{
+    compare_views, export_scene, speed_compare, uncoloured_linear, CompareConfig, CompareSettings,
+    MitsubaExportOptions, MitsubaRunner,
 };
 use scenes::{sample_angles, Scene, TriangleMesh, ViewKind};
 use std::path::PathBuf;

@@ -254,8 +254,8 @@ fn a_broken_mirror_reflectance_is_caught() {
     broken.mirror.reflectance = [0.8; 3];
     let mesh = gradient_box(scene.object.center, 0.022);
     std::env::set_current_dir(root()).unwrap();
-    let runner = pathtracer::mitsuba_runner::MitsubaRunner::locate("llvm_ad_rgb").unwrap();
-    let settings = pathtracer::mitsuba_runner::CompareSettings {
+    let runner = mitsuba::MitsubaRunner::locate("llvm_ad_rgb").unwrap();
+    let settings = mitsuba::CompareSettings {
         spp: 64,
         seeds: 4,
         size: Some(96),
@@ -264,7 +264,7 @@ fn a_broken_mirror_reflectance_is_caught() {
         config: Default::default(),
     };
     let angle = scenes::sample_angles(&scene.viewer, scene.viewer.angles, scene.render.seed)[0];
-    let mirror = pathtracer::mitsuba_runner::compare_view(
+    let mirror = mitsuba::compare_view(
         &scene,
         &broken,
         Some(&mesh),

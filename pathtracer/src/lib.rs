@@ -21,13 +21,10 @@
 
 pub mod bvh;
 pub mod camera;
-pub mod compare;
 pub mod film;
 pub mod integrator;
 pub mod light;
 pub mod material;
-pub mod mitsuba;
-pub mod mitsuba_runner;
 pub mod render;
 pub mod sampler;
 pub mod shape;

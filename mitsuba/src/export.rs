@@ -7,7 +7,7 @@
 //! PLY float `r,g,b` become the `vertex_color` attribute, used as is (so colours are written
 //! linear); rays spawned at a surface start `RayEpsilon` (1500 · 2⁻²⁴) · (1 + max |p|) off
 //! it and shadow rays stop `ShadowEpsilon` (10 × that) of their length short (our renderer
-//! uses the same, [`crate::world::RAY_EPSILON`]). The scene graph written here is the
+//! uses the same, [`pathtracer::world::RAY_EPSILON`]). The scene graph written here is the
 //! specification our renderer must match surface for surface: room walls, table box, mirror
 //! disk (conductor front, diffuse back), frame ring, black one-sided emitter rectangles, the
 //! object with face normals.
@@ -104,12 +104,33 @@ struct Placement {
     half: (f32, f32),
 }
 
+/// Writes one `<shape>` element with its children, each on its own line.
+fn shape(out: &mut String, kind: &str, id: &str, children: &[&str]) {
+    let _ = writeln!(out, "  <shape type=\"{kind}\" id=\"{id}\">");
+    for child in children {
+        let _ = writeln!(out, "    {child}");
+    }
+    let _ = writeln!(out, "  </shape>");
+}
+
+/// The `to_world` transform of a unit primitive (see [`matrix`]).
+fn to_world(x: Vec3, y: Vec3, z: Vec3, origin: Vec3) -> String {
+    format!(
+        "<transform name=\"to_world\">{}</transform>",
+        matrix(x, y, z, origin)
+    )
+}
+
+/// A PLY file beside the scene file, drawn with face normals (flat, as ours).
+fn ply_shape(out: &mut String, id: &str, file: &str, bsdf: &str) {
+    let filename = format!("<string name=\"filename\" value=\"{file}\"/>");
+    let normals = "<boolean name=\"face_normals\" value=\"true\"/>";
+    shape(out, "ply", id, &[&filename, normals, bsdf]);
+}
+
 fn rectangle(out: &mut String, id: &str, p: &Placement, body: &str) {
-    let _ = writeln!(
-        out,
-        "  <shape type=\"rectangle\" id=\"{id}\">\n    <transform name=\"to_world\">{}</transform>\n    {body}\n  </shape>",
-        matrix(p.u * p.half.0, p.v * p.half.1, p.n, p.center)
-    );
+    let transform = to_world(p.u * p.half.0, p.v * p.half.1, p.n, p.center);
+    shape(out, "rectangle", id, &[&transform, body]);
 }
 
 /// An orthonormal pair (t, b) with t × b = n.
@@ -249,11 +270,12 @@ pub fn export_scene(
             table.size[1] * 0.5,
         );
         let center = table.top_center - Vec3::new(0.0, half.y, 0.0);
-        let _ = writeln!(
-            xml,
-            "  <shape type=\"cube\" id=\"table\">\n    <transform name=\"to_world\">{}</transform>\n    {}\n  </shape>",
-            matrix(Vec3::X * half.x, Vec3::Y * half.y, Vec3::Z * half.z, center),
-            diffuse(table.colour)
+        let transform = to_world(Vec3::X * half.x, Vec3::Y * half.y, Vec3::Z * half.z, center);
+        shape(
+            &mut xml,
+            "cube",
+            "table",
+            &[&transform, &diffuse(table.colour)],
         );
     }
 
@@ -261,22 +283,23 @@ pub fn export_scene(
     let m = &scene.mirror;
     let n = m.normal.normalize();
     let (t, b) = tangent_frame(n);
-    let _ = writeln!(
-        xml,
-        "  <shape type=\"disk\" id=\"mirror\">\n    <transform name=\"to_world\">{}</transform>\n    <bsdf type=\"twosided\">\n      <bsdf type=\"conductor\"><string name=\"material\" value=\"none\"/><rgb name=\"specular_reflectance\" value=\"{}\"/></bsdf>\n      {}\n    </bsdf>\n  </shape>",
-        matrix(t * m.radius, b * m.radius, n, m.center),
+    let bsdf = format!(
+        "<bsdf type=\"twosided\">\n      <bsdf type=\"conductor\"><string name=\"material\" value=\"none\"/><rgb name=\"specular_reflectance\" value=\"{}\"/></bsdf>\n      {}\n    </bsdf>",
         rgb(m.reflectance),
         diffuse_one_sided(m.back_colour)
     );
+    let transform = to_world(t * m.radius, b * m.radius, n, m.center);
+    shape(&mut xml, "disk", "mirror", &[&transform, &bsdf]);
     let mut frame_ply = None;
     if let Some(frame) = &m.frame {
         let ring = frame_ring(m.center, n, m.radius, frame.width);
         let path = out_dir.join("frame.ply");
         ring.write_ply(&path, PlyColours::LinearFloat)?;
-        let _ = writeln!(
-            xml,
-            "  <shape type=\"ply\" id=\"mirror_frame\">\n    <string name=\"filename\" value=\"frame.ply\"/>\n    <boolean name=\"face_normals\" value=\"true\"/>\n    {}\n  </shape>",
-            diffuse(frame.colour)
+        ply_shape(
+            &mut xml,
+            "mirror_frame",
+            "frame.ply",
+            &diffuse(frame.colour),
         );
         frame_ply = Some(path);
     }
@@ -314,10 +337,7 @@ pub fn export_scene(
         } else {
             diffuse(options.uncoloured_albedo)
         };
-        let _ = writeln!(
-            xml,
-            "  <shape type=\"ply\" id=\"object\">\n    <string name=\"filename\" value=\"mesh.ply\"/>\n    <boolean name=\"face_normals\" value=\"true\"/>\n    {bsdf}\n  </shape>"
-        );
+        ply_shape(&mut xml, "object", "mesh.ply", &bsdf);
         mesh_ply = Some(path);
     }
     let _ = writeln!(xml, "</scene>");

@@ -5,8 +5,9 @@
 use crate::compare::{
     auto_exposure, compare_images, side_by_side, CompareConfig, CompareResult, NoisyImage,
 };
-use crate::mitsuba::{export_scene, MitsubaExportOptions};
-use crate::{build_world, render_world, RenderSettings};
+use crate::error::MitsubaError;
+use crate::export::{export_scene, MitsubaExportOptions};
+use pathtracer::{build_world, render_world, RenderSettings};
 use scenes::{Camera, Scene, TriangleMesh, ViewKind, ViewerAngle};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -44,21 +45,17 @@ fn find_upwards(rel: &str) -> Option<PathBuf> {
 
 impl MitsubaRunner {
     /// Finds python and the script; the error says how to install them.
-    pub fn locate(variant: &str) -> Result<MitsubaRunner, String> {
+    pub fn locate(variant: &str) -> Result<MitsubaRunner, MitsubaError> {
         let python = std::env::var_os("MIA_PYTHON")
             .map(PathBuf::from)
             .or_else(|| find_upwards(".venv/bin/python"))
-            .ok_or(
-                "no Python with Mitsuba: run scripts/setup (it creates .venv), or set MIA_PYTHON",
-            )?;
+            .ok_or(MitsubaError::NoPython)?;
         let script = std::env::var_os("MIA_MITSUBA_SCRIPT")
             .map(PathBuf::from)
             .or_else(|| find_upwards("scripts/mitsuba_render.py"))
-            .ok_or("scripts/mitsuba_render.py not found: run from the repository, or set MIA_MITSUBA_SCRIPT")?;
+            .ok_or(MitsubaError::NoScript)?;
         if !variant.ends_with("_rgb") {
-            return Err(format!(
-                "variant `{variant}`: use an *_rgb variant (spectral ones change colours)"
-            ));
+            return Err(MitsubaError::NotRgbVariant(variant.to_string()));
         }
         Ok(MitsubaRunner {
             python,
@@ -75,7 +72,7 @@ impl MitsubaRunner {
         seeds: u32,
         out: &Path,
         timing_only: bool,
-    ) -> Result<MitsubaInfo, String> {
+    ) -> Result<MitsubaInfo, MitsubaError> {
         let mut cmd = Command::new(&self.python);
         cmd.arg(&self.script)
             .arg(scene_xml)
@@ -93,21 +90,21 @@ impl MitsubaRunner {
         if std::env::var_os("DRJIT_LIBLLVM_PATH").is_none() && Path::new(DEBIAN_LIBLLVM).exists() {
             cmd.env("DRJIT_LIBLLVM_PATH", DEBIAN_LIBLLVM);
         }
-        let output = cmd
-            .output()
-            .map_err(|e| format!("{}: cannot run: {e}", self.python.display()))?;
+        let output = cmd.output().map_err(|source| MitsubaError::Spawn {
+            python: self.python.clone(),
+            source,
+        })?;
         if !output.status.success() {
-            return Err(format!(
-                "Mitsuba ({}) failed on {}: {}",
-                self.variant,
-                scene_xml.display(),
-                String::from_utf8_lossy(&output.stderr).trim()
-            ));
+            return Err(MitsubaError::Failed {
+                variant: self.variant.clone(),
+                scene_xml: scene_xml.to_path_buf(),
+                stderr: String::from_utf8_lossy(&output.stderr).trim().to_string(),
+            });
         }
         let info_path = out.join("mitsuba.json");
-        let text = std::fs::read_to_string(&info_path)
-            .map_err(|e| format!("{}: {e}", info_path.display()))?;
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", info_path.display()))
+        let text =
+            std::fs::read_to_string(&info_path).map_err(|e| MitsubaError::file(&info_path, e))?;
+        serde_json::from_str(&text).map_err(|e| MitsubaError::file(&info_path, e))
     }
 }
 
@@ -125,7 +122,7 @@ pub struct MitsubaInfo {
 }
 
 /// Reads an RGB EXR written by the script.
-pub fn read_rgb_exr(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>), String> {
+pub fn read_rgb_exr(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>), MitsubaError> {
     use exr::prelude::*;
     let image = read_first_rgba_layer_from_file(
         path,
@@ -142,7 +139,7 @@ pub fn read_rgb_exr(path: &Path) -> Result<(usize, usize, Vec<[f32; 3]>), String
             px[pos.y() * *w + pos.x()] = [r, g, b];
         },
     )
-    .map_err(|e| format!("{}: {e}", path.display()))?;
+    .map_err(|e| MitsubaError::file(path, e))?;
     let (w, h, px) = image.layer_data.channel_data.pixels;
     Ok((w, h, px))
 }
@@ -196,11 +193,9 @@ pub fn compare_view(
     settings: &CompareSettings,
     runner: &MitsubaRunner,
     out_dir: &Path,
-) -> Result<ViewComparison, String> {
+) -> Result<ViewComparison, MitsubaError> {
     if settings.seeds < 2 {
-        return Err(
-            "the comparison needs at least 2 Mitsuba seeds to estimate its variance".into(),
-        );
+        return Err(MitsubaError::TooFewSeeds);
     }
     let camera = camera_for(scene, kind, angle, settings.size);
     let dir = out_dir.join(format!("angle{:02}_{}", angle.index, kind.name()));
@@ -221,7 +216,10 @@ pub fn compare_view(
         },
         &dir,
     )
-    .map_err(|e| format!("{}: cannot export: {e}", dir.display()))?;
+    .map_err(|source| MitsubaError::Export {
+        dir: dir.clone(),
+        source,
+    })?;
     let info = runner.render(&export.scene_xml, settings.spp, settings.seeds, &dir, false)?;
     let (mw, mh, m_mean) = read_rgb_exr(&dir.join("mitsuba_mean.exr"))?;
     let (_, _, m_var) = read_rgb_exr(&dir.join("mitsuba_var.exr"))?;
@@ -233,10 +231,12 @@ pub fn compare_view(
     let ours_seconds = t0.elapsed().as_secs_f64();
     let a = &film.aovs;
     if (a.width, a.height) != (mw, mh) {
-        return Err(format!(
-            "Mitsuba rendered {mw}×{mh}, ours {}×{}",
-            a.width, a.height
-        ));
+        return Err(MitsubaError::SizeMismatch {
+            mitsuba_width: mw,
+            mitsuba_height: mh,
+            ours_width: a.width,
+            ours_height: a.height,
+        });
     }
     let ours = NoisyImage {
         width: a.width,
@@ -257,10 +257,8 @@ pub fn compare_view(
         img.save_with_format(tmp, image::ImageFormat::Png)
             .map_err(std::io::Error::other)
     })
-    .map_err(|e| format!("{}: {e}", picture.display()))?;
-    film.aovs
-        .write_exr(&dir.join("ours.exr"))
-        .map_err(|e| e.to_string())?;
+    .map_err(|e| MitsubaError::file(&picture, e))?;
+    film.aovs.write_exr(&dir.join("ours.exr"))?;
     Ok(ViewComparison {
         view: kind,
         angle: *angle,
@@ -283,7 +281,7 @@ pub fn compare_views(
     settings: &CompareSettings,
     runner: &MitsubaRunner,
     out_dir: &Path,
-) -> Result<Vec<ViewComparison>, String> {
+) -> Result<Vec<ViewComparison>, MitsubaError> {
     let mut results = Vec::new();
     for &kind in views {
         results.push(compare_view(
@@ -298,9 +296,9 @@ pub fn compare_views(
         "pass": results.iter().all(|c| c.result.pass),
     });
     let path = out_dir.join("compare.json");
-    let text = serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?;
+    let text = serde_json::to_string_pretty(&json)?;
     scenes::atomic::write_bytes(&path, text.as_bytes())
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| MitsubaError::file(&path, e))?;
     Ok(results)
 }
 
@@ -331,7 +329,7 @@ pub fn speed_compare(
     variants: &[String],
     runs: usize,
     out_dir: &Path,
-) -> Result<Vec<SpeedRun>, String> {
+) -> Result<Vec<SpeedRun>, MitsubaError> {
     let mut render = RenderSettings::from_scene(scene);
     render.spp = spp;
     render.max_depth = max_depth;
@@ -348,7 +346,10 @@ pub fn speed_compare(
         },
         out_dir,
     )
-    .map_err(|e| format!("{}: cannot export: {e}", out_dir.display()))?;
+    .map_err(|source| MitsubaError::Export {
+        dir: out_dir.to_path_buf(),
+        source,
+    })?;
     let runners: Vec<MitsubaRunner> = variants
         .iter()
         .map(|v| MitsubaRunner::locate(v))

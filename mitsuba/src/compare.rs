@@ -10,6 +10,7 @@
 //! black background) get a variance floor of (`relative_floor` · value)², so float rounding
 //! cannot fail a tile that both renderers compute exactly.
 
+use crate::error::CompareError;
 use serde::{Deserialize, Serialize};
 
 /// Thresholds of the check, with the defaults of issue 6.
@@ -91,22 +92,28 @@ pub fn compare_images(
     ours: NoisyImage,
     reference: NoisyImage,
     config: &CompareConfig,
-) -> Result<CompareResult, String> {
+) -> Result<CompareResult, CompareError> {
     if ours.width != reference.width || ours.height != reference.height {
-        return Err(format!(
-            "image sizes differ: ours {}×{}, reference {}×{}",
-            ours.width, ours.height, reference.width, reference.height
-        ));
+        return Err(CompareError::SizeMismatch {
+            ours_width: ours.width,
+            ours_height: ours.height,
+            reference_width: reference.width,
+            reference_height: reference.height,
+        });
     }
     let (w, h) = (ours.width, ours.height);
     let n = w * h;
     for (name, img) in [("ours", &ours), ("reference", &reference)] {
         if img.mean.len() != n || img.variance.len() != n {
-            return Err(format!("{name}: buffers do not match {w}×{h}"));
+            return Err(CompareError::Buffers {
+                image: name,
+                width: w,
+                height: h,
+            });
         }
     }
     if config.block == 0 {
-        return Err("block size must be at least 1".into());
+        return Err(CompareError::ZeroBlock);
     }
     let b = config.block;
     let (bx, by) = (w.div_ceil(b), h.div_ceil(b));
