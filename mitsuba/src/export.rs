@@ -7,7 +7,7 @@
 //! PLY float `r,g,b` become the `vertex_color` attribute, used as is (so colours are written
 //! linear); rays spawned at a surface start `RayEpsilon` (1500 · 2⁻²⁴) · (1 + max |p|) off
 //! it and shadow rays stop `ShadowEpsilon` (10 × that) of their length short (our renderer
-//! uses the same, [`pathtracer::world::RAY_EPSILON`]). The scene graph written here is the
+//! uses the same, [`pathtracer::RAY_EPSILON`]). The scene graph written here is the
 //! specification our renderer must match surface for surface: room walls, table box, mirror
 //! disk (conductor front, diffuse back), frame ring, black one-sided emitter rectangles, the
 //! object with face normals.

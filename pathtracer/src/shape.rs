@@ -1,7 +1,7 @@
 //! Shapes (pbrt-v4 `Shape`): the watertight ray–triangle test used for meshes, rectangles for
 //! the room, table and lights, and the mirror as an analytic disk with a frame ring.
 
-use glam::{DVec3, Vec3, Vec3A};
+use glam::{Vec3, Vec3A};
 
 /// A ray prepared for the watertight triangle test of Woop, Benthin and Wald (JCGT 2013):
 /// the axis permutation and shear that map the ray to +z, computed once per ray.
@@ -33,6 +33,8 @@ pub struct TriangleHit {
 }
 
 impl WatertightRay {
+    /// Used by the tests; the BVH passes its precomputed reciprocal.
+    #[cfg(test)]
     pub fn new(origin: Vec3, dir: Vec3) -> Self {
         Self::with_inv_dir(origin, dir, recip(dir))
     }
@@ -129,9 +131,10 @@ impl WatertightRay {
 }
 
 /// Reference intersection in double precision (Möller–Trumbore), for tests only.
+#[cfg(test)]
 pub fn intersect_triangle_f64(origin: Vec3, dir: Vec3, tri: [Vec3; 3]) -> Option<f64> {
     let (o, d) = (origin.as_dvec3(), dir.as_dvec3());
-    let [a, b, c]: [DVec3; 3] = tri.map(|p| p.as_dvec3());
+    let [a, b, c]: [glam::DVec3; 3] = tri.map(|p| p.as_dvec3());
     let e1 = b - a;
     let e2 = c - a;
     let p = d.cross(e2);

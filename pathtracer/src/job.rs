@@ -1,0 +1,203 @@
+//! The render job: the world built once, every view of every angle rendered to EXR and PNG,
+//! and [`RenderSummary`] written as `render.json`; plus the one-camera entry points.
+
+use crate::error::RenderError;
+use crate::film::Film;
+use crate::fit::{fit_mesh, mesh_warnings};
+use crate::render::render_view;
+use crate::settings::RenderSettings;
+use crate::summary::{RenderSummary, ViewOutput};
+use crate::world::World;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use scenes::{Camera, Scene, TriangleMesh, ViewKind, ViewerAngle};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Renders one camera into an in-memory film (random stream 0). Builds the world each call:
+/// to render many cameras of one mesh, build a [`World`] once and call [`render_world`].
+pub fn render_camera(
+    scene: &Scene,
+    mesh: &TriangleMesh,
+    camera: &Camera,
+    settings: &RenderSettings,
+) -> Film {
+    let world = World::new(scene, mesh, &settings.world_options());
+    render_world(&world, camera, settings, 0)
+}
+
+/// Builds the renderable world of a scene and mesh with the settings' options.
+pub fn build_world(scene: &Scene, mesh: &TriangleMesh, settings: &RenderSettings) -> World {
+    World::new(scene, mesh, &settings.world_options())
+}
+
+/// Renders one camera of a built world; `stream` selects the random streams (views that
+/// must be independent need different streams).
+pub fn render_world(
+    world: &World,
+    camera: &Camera,
+    settings: &RenderSettings,
+    stream: u64,
+) -> Film {
+    render_view(world, camera, &settings.view_params(stream), None)
+}
+
+fn stream_id(angle: &ViewerAngle, kind: ViewKind) -> u64 {
+    let k = ViewKind::ALL.iter().position(|&v| v == kind).unwrap_or(0) as u64;
+    angle.index as u64 * ViewKind::ALL.len() as u64 + k
+}
+
+/// Renders every view in `views` for every angle into `out_dir`: `angle{i:02}_{view}.exr`
+/// (all AOVs), `angle{i:02}_{view}.png` (sRGB preview) and `render.json`. `views` takes
+/// precedence over `settings.views`. The mesh is fitted first when `settings.fit` is set.
+pub fn render_scene(
+    scene: &Scene,
+    mesh: &TriangleMesh,
+    angles: &[ViewerAngle],
+    views: &[ViewKind],
+    settings: &RenderSettings,
+    out_dir: &Path,
+    progress: bool,
+) -> Result<RenderSummary, RenderError> {
+    render_scene_with_source(
+        scene, mesh, None, angles, views, settings, out_dir, progress,
+    )
+}
+
+/// [`render_scene`], recording the mesh's file in render.json and in messages.
+#[allow(clippy::too_many_arguments)]
+pub fn render_scene_with_source(
+    scene: &Scene,
+    mesh: &TriangleMesh,
+    mesh_path: Option<&Path>,
+    angles: &[ViewerAngle],
+    views: &[ViewKind],
+    settings: &RenderSettings,
+    out_dir: &Path,
+    progress: bool,
+) -> Result<RenderSummary, RenderError> {
+    let mesh_name = mesh_path.map_or_else(|| PathBuf::from("<mesh>"), Path::to_path_buf);
+    let problems = settings.validate();
+    if !problems.is_empty() {
+        return Err(RenderError::InvalidSettings(problems.join("; ")));
+    }
+    mesh.validate()
+        .map_err(|message| RenderError::InvalidMesh {
+            path: mesh_name.clone(),
+            message,
+        })?;
+    let fitted;
+    let mesh = if settings.fit {
+        fitted = fit_mesh(mesh, &scene.object);
+        &fitted
+    } else {
+        mesh
+    };
+    let warnings = mesh_warnings(scene, mesh);
+    std::fs::create_dir_all(out_dir).map_err(|e| RenderError::Io {
+        path: out_dir.to_path_buf(),
+        message: format!("cannot create the output folder: {e}"),
+    })?;
+
+    let t_build = Instant::now();
+    let world = build_world(scene, mesh, settings);
+    let build_seconds = t_build.elapsed().as_secs_f64();
+
+    let jobs: Vec<(ViewerAngle, ViewKind, Camera)> = angles
+        .iter()
+        .flat_map(|a| views.iter().map(move |&v| (*a, v)))
+        .map(|(a, v)| (a, v, settings.camera(scene, v, &a)))
+        .collect();
+    let samples: u64 = jobs
+        .iter()
+        .map(|(_, _, c)| c.width as u64 * c.height as u64 * settings.spp as u64)
+        .sum();
+    let pb = if progress {
+        ProgressBar::new(samples)
+    } else {
+        ProgressBar::hidden()
+    };
+    if progress {
+        pb.set_draw_target(ProgressDrawTarget::stderr());
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{msg:>22} [{bar:30}] {percent:>3}% {human_pos}/{human_len} samples, ETA {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+    }
+
+    let t_render = Instant::now();
+    let mut exposure = settings.exposure;
+    let mut outputs = Vec::new();
+    for (i, (angle, kind, camera)) in jobs.iter().enumerate() {
+        pb.set_message(format!(
+            "view {}/{} angle{:02} {}",
+            i + 1,
+            jobs.len(),
+            angle.index,
+            kind
+        ));
+        let film = render_view(
+            &world,
+            camera,
+            &settings.view_params(stream_id(angle, *kind)),
+            Some(&pb),
+        );
+        let stops =
+            *exposure.get_or_insert_with(|| film.aovs.auto_exposure(settings.auto_exposure_key));
+        let stem = format!("angle{:02}_{}", angle.index, kind);
+        let exr = out_dir.join(format!("{stem}.exr"));
+        let png = out_dir.join(format!("{stem}.png"));
+        film.aovs.write_exr(&exr)?;
+        film.aovs.write_png(&png, stops)?;
+        outputs.push(ViewOutput {
+            angle: angle.index,
+            view: *kind,
+            exr,
+            png,
+            camera: *camera,
+            seconds: film.seconds,
+        });
+    }
+    pb.finish_and_clear();
+    let render_seconds = t_render.elapsed().as_secs_f64();
+    let summary = RenderSummary {
+        scene: scene.source.clone(),
+        scene_name: scene.display_name(),
+        mesh: mesh_name,
+        mesh_triangles: mesh.triangle_count(),
+        fit: settings.fit,
+        angles: angles.to_vec(),
+        views: views.to_vec(),
+        spp: settings.spp,
+        seed: settings.seed,
+        max_depth: settings.max_depth,
+        rr_depth: settings.rr_depth,
+        size: jobs.first().map(|(_, _, c)| [c.width, c.height]),
+        mirror_coating: settings.mirror_coating,
+        exposure: exposure.unwrap_or(0.0),
+        exposure_automatic: settings.exposure.is_none(),
+        auto_exposure_key: settings.auto_exposure_key,
+        outputs,
+        build_seconds,
+        render_seconds,
+        samples,
+        samples_per_second: samples as f64 / render_seconds.max(1e-9),
+        threads: rayon::current_num_threads(),
+        warnings,
+        settings: settings.clone(),
+        render_json: out_dir.join("render.json"),
+    };
+    // Through a JSON value, so the keys come out in serde_json's map order, as render.json's
+    // always have.
+    let json = serde_json::to_value(&summary).expect("the render summary serialises");
+    let text = serde_json::to_string_pretty(&json).expect("JSON values serialise");
+    scenes::atomic::write_bytes(&summary.render_json, text.as_bytes()).map_err(|e| {
+        RenderError::Io {
+            path: summary.render_json.clone(),
+            message: e.to_string(),
+        }
+    })?;
+    Ok(summary)
+}

@@ -1,0 +1,79 @@
+//! What a render job did: [`RenderSummary`], which is also `render.json` (the summary
+//! serialised; readers: `pipeline::eval`, the reports, the tests).
+
+use crate::material::MirrorCoating;
+use crate::settings::RenderSettings;
+use scenes::{Camera, ViewKind, ViewerAngle};
+use serde::{Serialize, Serializer};
+use std::path::{Path, PathBuf};
+
+/// Files written for one view of one angle. In render.json the files are named without
+/// their folder (they lie beside it).
+#[derive(Debug, Clone, Serialize)]
+pub struct ViewOutput {
+    pub angle: usize,
+    pub view: ViewKind,
+    #[serde(serialize_with = "file_name")]
+    pub exr: PathBuf,
+    #[serde(serialize_with = "file_name")]
+    pub png: PathBuf,
+    pub camera: Camera,
+    pub seconds: f64,
+}
+
+fn file_name<S: Serializer>(path: &Path, s: S) -> Result<S::Ok, S::Error> {
+    path.file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .serialize(s)
+}
+
+/// render.json's `exposure`: how the exposure was chosen, in words.
+fn exposure_words<S: Serializer>(automatic: &bool, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(if *automatic {
+        "automatic (log-average luminance of the first view mapped to the key)"
+    } else {
+        "scene or settings"
+    })
+}
+
+/// What [`crate::render_scene`] did; serialised, it is `render.json` (field order = the
+/// file's order; renamed fields keep the file's keys).
+#[derive(Debug, Clone, Serialize)]
+pub struct RenderSummary {
+    /// The scene file, when the scene was loaded from one.
+    pub scene: Option<PathBuf>,
+    pub scene_name: String,
+    /// The mesh file (`<mesh>` when the caller gave none).
+    pub mesh: PathBuf,
+    pub mesh_triangles: usize,
+    /// Whether the mesh was fitted into the design volume.
+    pub fit: bool,
+    pub angles: Vec<ViewerAngle>,
+    pub views: Vec<ViewKind>,
+    pub spp: u32,
+    pub seed: u64,
+    pub max_depth: u32,
+    pub rr_depth: u32,
+    /// Image size [width, height] of the first view (None when nothing was rendered).
+    pub size: Option<[u32; 2]>,
+    pub mirror_coating: MirrorCoating,
+    /// PNG exposure in stops.
+    #[serde(rename = "exposure_stops")]
+    pub exposure: f32,
+    /// Whether the exposure was chosen automatically (written as words under `exposure`).
+    #[serde(rename = "exposure", serialize_with = "exposure_words")]
+    pub exposure_automatic: bool,
+    pub auto_exposure_key: f32,
+    pub outputs: Vec<ViewOutput>,
+    pub build_seconds: f64,
+    pub render_seconds: f64,
+    pub samples: u64,
+    pub samples_per_second: f64,
+    pub threads: usize,
+    /// Warnings about the mesh (no colours, intersects the mirror, leaves the room).
+    pub warnings: Vec<String>,
+    pub settings: RenderSettings,
+    /// Where render.json was written (not part of it).
+    #[serde(skip)]
+    pub render_json: PathBuf,
+}
