@@ -8,18 +8,14 @@
 //!   gradient and a ring) and a five-pointed star with a cool vertical gradient, RGBA with a
 //!   transparent background and similar widths (inside the method's 1.5× limit).
 
+use crate::picture::png_bytes;
 use crate::polygon::inside_polygon;
 use image::{Rgb, RgbImage, Rgba, RgbaImage};
 use std::path::{Path, PathBuf};
 
 /// Writes an RGB image as PNG, atomically.
 fn write_png(path: &Path, img: &RgbImage) -> std::io::Result<()> {
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
-    )
-    .map_err(std::io::Error::other)?;
+    let bytes = png_bytes(img).map_err(std::io::Error::other)?;
     scenes::atomic::write_bytes(path, &bytes)
 }
 

@@ -1,7 +1,7 @@
 //! Pictures of the set as files: read, write (PNG, atomically) and the foreground width.
 
 use crate::error::{io_err, DatasetError};
-use image::RgbaImage;
+use image::{EncodableLayout, ImageBuffer, ImageResult, PixelWithColorType, RgbaImage};
 use std::path::Path;
 
 /// Foreground width in pixels: the span of columns holding a pixel with alpha above one half.
@@ -23,12 +23,21 @@ pub fn load_picture(path: &Path) -> Result<RgbaImage, DatasetError> {
     Ok(img.to_rgba8())
 }
 
-pub(crate) fn encode_png(img: &RgbaImage, path: &Path) -> Result<(), DatasetError> {
+/// An image encoded as PNG, in memory.
+pub(crate) fn png_bytes<P>(img: &ImageBuffer<P, Vec<P::Subpixel>>) -> ImageResult<Vec<u8>>
+where
+    P: PixelWithColorType,
+    [P::Subpixel]: EncodableLayout,
+{
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),
         image::ImageFormat::Png,
-    )
-    .map_err(|e| io_err(path, format!("cannot encode PNG: {e}")))?;
+    )?;
+    Ok(bytes)
+}
+
+pub(crate) fn encode_png(img: &RgbaImage, path: &Path) -> Result<(), DatasetError> {
+    let bytes = png_bytes(img).map_err(|e| io_err(path, format!("cannot encode PNG: {e}")))?;
     scenes::atomic::write_bytes(path, &bytes).map_err(|e| io_err(path, e))
 }

@@ -194,73 +194,37 @@ pub fn export_scene(
         let (lo, hi) = (room.min, room.max);
         let c = 0.5 * (lo + hi);
         let h = 0.5 * (hi - lo);
-        // Six inward-facing walls: (centre, u, v, inward normal, half sizes, colour).
+        // Six inward-facing walls, one at each end of each axis `a`. With (p, q) the next two
+        // axes in cyclic order, e_p × e_q = e_a: the low wall faces +e_a with (u, v) =
+        // (e_p, e_q), the high wall faces −e_a with (u, v) = (e_q, e_p).
+        const AXES: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
         let walls = [
-            (
-                "floor",
-                Vec3::new(c.x, lo.y, c.z),
-                Vec3::Z,
-                Vec3::X,
-                Vec3::Y,
-                (h.z, h.x),
-                room.floor_colour,
-            ),
-            (
-                "ceiling",
-                Vec3::new(c.x, hi.y, c.z),
-                Vec3::X,
-                Vec3::Z,
-                -Vec3::Y,
-                (h.x, h.z),
-                room.ceiling_colour,
-            ),
-            (
-                "wall_xmin",
-                Vec3::new(lo.x, c.y, c.z),
-                Vec3::Y,
-                Vec3::Z,
-                Vec3::X,
-                (h.y, h.z),
-                room.wall_colour,
-            ),
-            (
-                "wall_xmax",
-                Vec3::new(hi.x, c.y, c.z),
-                Vec3::Z,
-                Vec3::Y,
-                -Vec3::X,
-                (h.z, h.y),
-                room.wall_colour,
-            ),
-            (
-                "wall_zmin",
-                Vec3::new(c.x, c.y, lo.z),
-                Vec3::X,
-                Vec3::Y,
-                Vec3::Z,
-                (h.x, h.y),
-                room.wall_colour,
-            ),
-            (
-                "wall_zmax",
-                Vec3::new(c.x, c.y, hi.z),
-                Vec3::Y,
-                Vec3::X,
-                -Vec3::Z,
-                (h.y, h.x),
-                room.wall_colour,
-            ),
+            ("floor", 1, false, room.floor_colour),
+            ("ceiling", 1, true, room.ceiling_colour),
+            ("wall_xmin", 0, false, room.wall_colour),
+            ("wall_xmax", 0, true, room.wall_colour),
+            ("wall_zmin", 2, false, room.wall_colour),
+            ("wall_zmax", 2, true, room.wall_colour),
         ];
-        for (id, center, u, v, n, half, colour) in walls {
+        for (id, a, high, colour) in walls {
+            let (p, q) = ((a + 1) % 3, (a + 2) % 3);
+            let ((iu, iv), n) = if high {
+                ((q, p), -AXES[a])
+            } else {
+                ((p, q), AXES[a])
+            };
+            let (u, v) = (AXES[iu], AXES[iv]);
+            let mut center = c;
+            center[a] = if high { hi[a] } else { lo[a] };
             debug_assert!((u.cross(v) - n).length() < 1e-6);
-            let p = Placement {
+            let placement = Placement {
                 center,
                 u,
                 v,
                 n,
-                half,
+                half: (h[iu], h[iv]),
             };
-            rectangle(&mut xml, id, &p, &diffuse(colour));
+            rectangle(&mut xml, id, &placement, &diffuse(colour));
         }
     }
     if let Some(table) = &scene.table {
