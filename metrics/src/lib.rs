@@ -1,5 +1,4 @@
-//! Metrics of mirror-illusion designs (DESIGN.md §6), the paper's tables (§7) and the benchmark
-//! image set. The crate reads plain buffers and meshes: it needs no renderer. It is the one
+//! Metrics of mirror-illusion designs (DESIGN.md §6) and the paper's tables (§7). The crate reads plain buffers and meshes: it needs no renderer. It is the one
 //! owner of the mask metrics (IoU, colour error) and of the results record; every other crate
 //! calls these.
 //!
@@ -16,12 +15,10 @@
 //! - `results`: the results record ([`BenchRecord`]) and its file `results.jsonl`: read,
 //!   load, append, merge.
 //! - `tables`: the paper's tables from records; `markdown`: their Markdown form.
-//! - [`dataset`]: the Mirror-2D-like benchmark set of image pairs (`mia dataset`).
+//!
+//! The benchmark image set is the `dataset` crate.
 
 mod cs;
-// A public namespace: `mia dataset` calls `metrics::dataset::{generate, DatasetConfig, ...}`
-// (it is moving to its own crate).
-pub mod dataset;
 mod edt;
 mod error;
 mod markdown;

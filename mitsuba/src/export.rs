@@ -7,7 +7,7 @@
 //! PLY float `r,g,b` become the `vertex_color` attribute, used as is (so colours are written
 //! linear); rays spawned at a surface start `RayEpsilon` (1500 · 2⁻²⁴) · (1 + max |p|) off
 //! it and shadow rays stop `ShadowEpsilon` (10 × that) of their length short (our renderer
-//! uses the same, [`crate::world::RAY_EPSILON`]). The scene graph written here is the
+//! uses the same, [`pathtracer::RAY_EPSILON`]). The scene graph written here is the
 //! specification our renderer must match surface for surface: room walls, table box, mirror
 //! disk (conductor front, diffuse back), frame ring, black one-sided emitter rectangles, the
 //! object with face normals.
@@ -104,12 +104,33 @@ struct Placement {
     half: (f32, f32),
 }
 
+/// Writes one `<shape>` element with its children, each on its own line.
+fn shape(out: &mut String, kind: &str, id: &str, children: &[&str]) {
+    let _ = writeln!(out, "  <shape type=\"{kind}\" id=\"{id}\">");
+    for child in children {
+        let _ = writeln!(out, "    {child}");
+    }
+    let _ = writeln!(out, "  </shape>");
+}
+
+/// The `to_world` transform of a unit primitive (see [`matrix`]).
+fn to_world(x: Vec3, y: Vec3, z: Vec3, origin: Vec3) -> String {
+    format!(
+        "<transform name=\"to_world\">{}</transform>",
+        matrix(x, y, z, origin)
+    )
+}
+
+/// A PLY file beside the scene file, drawn with face normals (flat, as ours).
+fn ply_shape(out: &mut String, id: &str, file: &str, bsdf: &str) {
+    let filename = format!("<string name=\"filename\" value=\"{file}\"/>");
+    let normals = "<boolean name=\"face_normals\" value=\"true\"/>";
+    shape(out, "ply", id, &[&filename, normals, bsdf]);
+}
+
 fn rectangle(out: &mut String, id: &str, p: &Placement, body: &str) {
-    let _ = writeln!(
-        out,
-        "  <shape type=\"rectangle\" id=\"{id}\">\n    <transform name=\"to_world\">{}</transform>\n    {body}\n  </shape>",
-        matrix(p.u * p.half.0, p.v * p.half.1, p.n, p.center)
-    );
+    let transform = to_world(p.u * p.half.0, p.v * p.half.1, p.n, p.center);
+    shape(out, "rectangle", id, &[&transform, body]);
 }
 
 /// An orthonormal pair (t, b) with t × b = n.
@@ -173,73 +194,37 @@ pub fn export_scene(
         let (lo, hi) = (room.min, room.max);
         let c = 0.5 * (lo + hi);
         let h = 0.5 * (hi - lo);
-        // Six inward-facing walls: (centre, u, v, inward normal, half sizes, colour).
+        // Six inward-facing walls, one at each end of each axis `a`. With (p, q) the next two
+        // axes in cyclic order, e_p × e_q = e_a: the low wall faces +e_a with (u, v) =
+        // (e_p, e_q), the high wall faces −e_a with (u, v) = (e_q, e_p).
+        const AXES: [Vec3; 3] = [Vec3::X, Vec3::Y, Vec3::Z];
         let walls = [
-            (
-                "floor",
-                Vec3::new(c.x, lo.y, c.z),
-                Vec3::Z,
-                Vec3::X,
-                Vec3::Y,
-                (h.z, h.x),
-                room.floor_colour,
-            ),
-            (
-                "ceiling",
-                Vec3::new(c.x, hi.y, c.z),
-                Vec3::X,
-                Vec3::Z,
-                -Vec3::Y,
-                (h.x, h.z),
-                room.ceiling_colour,
-            ),
-            (
-                "wall_xmin",
-                Vec3::new(lo.x, c.y, c.z),
-                Vec3::Y,
-                Vec3::Z,
-                Vec3::X,
-                (h.y, h.z),
-                room.wall_colour,
-            ),
-            (
-                "wall_xmax",
-                Vec3::new(hi.x, c.y, c.z),
-                Vec3::Z,
-                Vec3::Y,
-                -Vec3::X,
-                (h.z, h.y),
-                room.wall_colour,
-            ),
-            (
-                "wall_zmin",
-                Vec3::new(c.x, c.y, lo.z),
-                Vec3::X,
-                Vec3::Y,
-                Vec3::Z,
-                (h.x, h.y),
-                room.wall_colour,
-            ),
-            (
-                "wall_zmax",
-                Vec3::new(c.x, c.y, hi.z),
-                Vec3::Y,
-                Vec3::X,
-                -Vec3::Z,
-                (h.y, h.x),
-                room.wall_colour,
-            ),
+            ("floor", 1, false, room.floor_colour),
+            ("ceiling", 1, true, room.ceiling_colour),
+            ("wall_xmin", 0, false, room.wall_colour),
+            ("wall_xmax", 0, true, room.wall_colour),
+            ("wall_zmin", 2, false, room.wall_colour),
+            ("wall_zmax", 2, true, room.wall_colour),
         ];
-        for (id, center, u, v, n, half, colour) in walls {
+        for (id, a, high, colour) in walls {
+            let (p, q) = ((a + 1) % 3, (a + 2) % 3);
+            let ((iu, iv), n) = if high {
+                ((q, p), -AXES[a])
+            } else {
+                ((p, q), AXES[a])
+            };
+            let (u, v) = (AXES[iu], AXES[iv]);
+            let mut center = c;
+            center[a] = if high { hi[a] } else { lo[a] };
             debug_assert!((u.cross(v) - n).length() < 1e-6);
-            let p = Placement {
+            let placement = Placement {
                 center,
                 u,
                 v,
                 n,
-                half,
+                half: (h[iu], h[iv]),
             };
-            rectangle(&mut xml, id, &p, &diffuse(colour));
+            rectangle(&mut xml, id, &placement, &diffuse(colour));
         }
     }
     if let Some(table) = &scene.table {
@@ -249,11 +234,12 @@ pub fn export_scene(
             table.size[1] * 0.5,
         );
         let center = table.top_center - Vec3::new(0.0, half.y, 0.0);
-        let _ = writeln!(
-            xml,
-            "  <shape type=\"cube\" id=\"table\">\n    <transform name=\"to_world\">{}</transform>\n    {}\n  </shape>",
-            matrix(Vec3::X * half.x, Vec3::Y * half.y, Vec3::Z * half.z, center),
-            diffuse(table.colour)
+        let transform = to_world(Vec3::X * half.x, Vec3::Y * half.y, Vec3::Z * half.z, center);
+        shape(
+            &mut xml,
+            "cube",
+            "table",
+            &[&transform, &diffuse(table.colour)],
         );
     }
 
@@ -261,22 +247,23 @@ pub fn export_scene(
     let m = &scene.mirror;
     let n = m.normal.normalize();
     let (t, b) = tangent_frame(n);
-    let _ = writeln!(
-        xml,
-        "  <shape type=\"disk\" id=\"mirror\">\n    <transform name=\"to_world\">{}</transform>\n    <bsdf type=\"twosided\">\n      <bsdf type=\"conductor\"><string name=\"material\" value=\"none\"/><rgb name=\"specular_reflectance\" value=\"{}\"/></bsdf>\n      {}\n    </bsdf>\n  </shape>",
-        matrix(t * m.radius, b * m.radius, n, m.center),
+    let bsdf = format!(
+        "<bsdf type=\"twosided\">\n      <bsdf type=\"conductor\"><string name=\"material\" value=\"none\"/><rgb name=\"specular_reflectance\" value=\"{}\"/></bsdf>\n      {}\n    </bsdf>",
         rgb(m.reflectance),
         diffuse_one_sided(m.back_colour)
     );
+    let transform = to_world(t * m.radius, b * m.radius, n, m.center);
+    shape(&mut xml, "disk", "mirror", &[&transform, &bsdf]);
     let mut frame_ply = None;
     if let Some(frame) = &m.frame {
         let ring = frame_ring(m.center, n, m.radius, frame.width);
         let path = out_dir.join("frame.ply");
         ring.write_ply(&path, PlyColours::LinearFloat)?;
-        let _ = writeln!(
-            xml,
-            "  <shape type=\"ply\" id=\"mirror_frame\">\n    <string name=\"filename\" value=\"frame.ply\"/>\n    <boolean name=\"face_normals\" value=\"true\"/>\n    {}\n  </shape>",
-            diffuse(frame.colour)
+        ply_shape(
+            &mut xml,
+            "mirror_frame",
+            "frame.ply",
+            &diffuse(frame.colour),
         );
         frame_ply = Some(path);
     }
@@ -314,10 +301,7 @@ pub fn export_scene(
         } else {
             diffuse(options.uncoloured_albedo)
         };
-        let _ = writeln!(
-            xml,
-            "  <shape type=\"ply\" id=\"object\">\n    <string name=\"filename\" value=\"mesh.ply\"/>\n    <boolean name=\"face_normals\" value=\"true\"/>\n    {bsdf}\n  </shape>"
-        );
+        ply_shape(&mut xml, "object", "mesh.ply", &bsdf);
         mesh_ply = Some(path);
     }
     let _ = writeln!(xml, "</scene>");
