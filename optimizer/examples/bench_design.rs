@@ -17,7 +17,8 @@ fn main() {
     }
 }
 
-fn run() -> Result<(), String> {
+// Any error, printed by `main`: an example needs no error type of its own.
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut cfg = DesignConfig::default();
     let mut runs = 1usize;
     let mut out: Option<PathBuf> = None;
@@ -41,16 +42,15 @@ fn run() -> Result<(), String> {
                 c.grid = cfg.grid;
                 cfg = c;
             }
-            other => return Err(format!("unknown argument {other}")),
+            other => return Err(format!("unknown argument {other}").into()),
         }
     }
     let scene = Scene::parse(
         include_str!("../../scenes/desk_mirror.toml"),
         Path::new("scenes/desk_mirror.toml"),
-    )
-    .map_err(|e| e.to_string())?;
-    let tmp = tempfile::tempdir().map_err(|e| e.to_string())?;
-    let (a, b) = optimizer::demo::write_demo_pair(tmp.path(), 256).map_err(|e| e.to_string())?;
+    )?;
+    let tmp = tempfile::tempdir()?;
+    let (a, b) = optimizer::demo::write_demo_pair(tmp.path(), 256)?;
     println!(
         "bench_design: grid {}³, {} iterations, method {}, {} threads, {} run(s)",
         cfg.grid,
@@ -66,7 +66,7 @@ fn run() -> Result<(), String> {
             None => tmp.path().join(format!("run{r}")),
         };
         let t = Instant::now();
-        let s = run_design(&scene, &a, &b, &cfg, &dir, false).map_err(|e| e.to_string())?;
+        let s = run_design(&scene, &a, &b, &cfg, &dir, false)?;
         let wall = t.elapsed().as_secs_f64();
         walls.push(wall);
         let m = s.mesh.unwrap();

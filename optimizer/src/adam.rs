@@ -1,8 +1,49 @@
 //! Adam (Kingma & Ba) with bias correction, over flat f32 parameters.
 
-use crate::config::AdamConfig;
+use crate::error::ConfigError;
 use crate::live::LiveSet;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AdamConfig {
+    /// Learning rate of the logits (0.05).
+    pub lr: f32,
+    /// Learning rate of the colours relative to `lr` (1).
+    pub colour_lr_factor: f32,
+    pub beta1: f32,
+    pub beta2: f32,
+    pub eps: f32,
+}
+
+impl Default for AdamConfig {
+    fn default() -> Self {
+        AdamConfig {
+            lr: 0.05,
+            colour_lr_factor: 1.0,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+        }
+    }
+}
+
+impl AdamConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::finite(&[
+            ("adam.lr", self.lr),
+            ("adam.colour_lr_factor", self.colour_lr_factor),
+            ("adam.beta1", self.beta1),
+            ("adam.beta2", self.beta2),
+            ("adam.eps", self.eps),
+        ])?;
+        if self.lr <= 0.0 {
+            return Err(ConfigError::rule("adam.lr: must be positive"));
+        }
+        Ok(())
+    }
+}
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Adam {

@@ -3,9 +3,9 @@
 //! nominal viewer angle, reduced to its largest component; and colours by projection, used
 //! by `sa` and `sar` (which optimise no colour).
 
-use crate::components::largest_component;
 use crate::grid::GridGeometry;
-use crate::ray_sampler::DesignView;
+use crate::mesh::largest_component;
+use crate::render::DesignView;
 use crate::targets::Target;
 use glam::Vec3;
 use rayon::prelude::*;

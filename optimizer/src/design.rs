@@ -1,41 +1,29 @@
-//! `run_design`: everything `mia design` does — targets, optimisation (or the visual hull),
-//! final PAC, mesh, colour bake, design-time metrics and the output files.
+//! `run_design`: everything `mia design` does, as named steps — prepare the targets,
+//! initialise (or resume) the field, optimise (or build the visual hull), the final PAC and
+//! colours, extract the mesh, the design-time metrics, write the outputs.
 
-use crate::bake::bake_colours;
 use crate::baselines::{projection_colours, visual_hull};
-use crate::checkpoint::{self, CheckpointHeader};
-use crate::components::fill_cavities;
 use crate::config::{DesignConfig, Method};
-use crate::decimate::{decimate, DecimateSettings};
 use crate::error::DesignError;
 use crate::field::{BlockGrid, DesignField};
 use crate::grid::GridGeometry;
-use crate::marching::extract_surface;
-use crate::mesh_stats::{mesh_stats, MeshStats};
-use crate::npy::write_npy;
-use crate::optimize::{optimise, run_pac, OptimState, Problem};
-use crate::pac::drop_small_solids;
-use crate::preview::{preview_image, write_png};
-use crate::pwa::ViewTargets;
-use crate::raymarcher::Volume;
-use crate::render::{mask_metrics, render_view};
+use crate::io::checkpoint::{self, CheckpointHeader};
+use crate::io::{design_json, write_design_json, write_outputs, DesignRecord, Timings};
+use crate::mesh::{
+    bake_colours, decimate, extract_surface, fill_cavities, mesh_stats, taubin, DecimateReport,
+    DecimateSettings, MeshStats,
+};
+use crate::optimise::{optimise, run_pac, OptimState, Problem};
+use crate::render::{mask_metrics, render_view, DesignView, Pixel, Volume};
 use crate::schedule::final_params;
-use crate::smoothing::taubin;
+use crate::stabilisers::{drop_small_solids, ViewTargets};
 use crate::targets::{load_target_with, pair_warnings, Target};
 use indicatif::{ProgressBar, ProgressStyle};
-use scenes::{PlyColours, Scene};
+use scenes::{Scene, TriangleMesh};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
-pub struct Timings {
-    pub targets: f64,
-    pub optimize: f64,
-    pub mesh: f64,
-    pub total: f64,
-}
 
 /// What a design run returns (also written, in more detail, to `design.json`).
 #[derive(Debug, Clone, Serialize)]
@@ -117,139 +105,43 @@ pub fn run_design_resumable(
 ) -> Result<DesignSummary, DesignError> {
     let t_total = Instant::now();
     let cfg = config.effective();
-    cfg.validate()
-        .map_err(|m| DesignError::Config(format!("configuration: {m}")))?;
+    cfg.validate()?;
     let mut scene = scene.clone();
     if let Some(p) = cfg.projection {
         scene.viewer.projection = p;
     }
-    let projection = scene.viewer.projection;
 
-    // Targets.
     let t_targets = Instant::now();
-    let (w, h) = cfg.render_size(scene.viewer.image_size);
-    let ta = load_target_with(front, w, h, &cfg.targets)?;
-    let tb = load_target_with(mirror, w, h, &cfg.targets)?;
-    let ds = cfg.pac.score_downsample;
-    let (sw, sh) = ((w / ds).max(8), (h / ds).max(8));
-    let sa = load_target_with(front, sw, sh, &cfg.targets)?;
-    let sb = load_target_with(mirror, sw, sh, &cfg.targets)?;
-    let mut warnings = pair_warnings(&ta, &tb, cfg.grid, &cfg.targets);
-    let front_sha = sha256_file(front)?;
-    let mirror_sha = sha256_file(mirror)?;
-    let geom = GridGeometry::new(&scene, cfg.grid);
-    let spacing = scene.object.extent / cfg.points_per_side() as f32;
-    let vt = |t: &Target, o: &Target| ViewTargets::new(t, o, &cfg.pwa, &cfg.shape_loss);
-    let problem = Problem {
-        scene: &scene,
-        cfg: &cfg,
-        geom,
-        width: w,
-        height: h,
-        targets: [vt(&ta, &tb), vt(&tb, &ta)],
-        score_targets: [vt(&sa, &sb), vt(&sb, &sa)],
-        spacing,
-    };
+    let inputs = prepare_targets(&scene, front, mirror, &cfg)?;
+    let mut warnings = inputs.warnings.clone();
+    let problem = inputs.problem(&scene, &cfg);
     let time_targets = t_targets.elapsed().as_secs_f64();
     std::fs::create_dir_all(out_dir).map_err(|e| DesignError::io(out_dir, e))?;
 
     // Optimisation (or the visual hull).
     let t_opt = Instant::now();
+    let (w, h) = (inputs.width, inputs.height);
     let centre = problem.centre_views(w, h);
-    let fields = if cfg.method == Method::AutomiaDual {
-        2
+    let targets = [&inputs.front, &inputs.mirror];
+    let field = initialise_field(&cfg, problem.geom);
+    let (grids, state, prior_optimize) = if cfg.method == Method::Sa {
+        (
+            visual_hull_grids(&problem, &field, &centre, targets)?,
+            None,
+            0.0,
+        )
     } else {
-        1
-    };
-    let field = DesignField::new(geom, &cfg.field, fields);
-    let mut prior_optimize = 0.0;
-    let mut state: Option<OptimState> = None;
-    let (mut occupancy, density, colour) = if cfg.method == Method::Sa {
-        let solid = visual_hull(&geom, &field.region, &centre, [&ta, &tb]);
-        if !solid.iter().any(|&s| s) {
-            return Err(DesignError::Mesh(
-                "the visual hull of the two silhouettes is empty: no voxel projects into both targets".into(),
-            ));
-        }
-        let occ: Vec<f32> = solid.iter().map(|&s| s as u8 as f32).collect();
-        let colour = projection_colours(&geom, &solid, &centre, [&ta, &tb], cfg.field.init_colour);
-        (occ.clone(), occ, colour)
-    } else {
-        let mut st = match resume {
-            None => OptimState::new(field),
-            Some(dir) => {
-                let path = dir.join(checkpoint::FILE_NAME);
-                let (header, st) = checkpoint::load(&path, field)?;
-                if header.front_sha256 != front_sha || header.mirror_sha256 != mirror_sha {
-                    return Err(DesignError::Resume {
-                        path,
-                        message: "the input images differ from the checkpoint's (SHA-256 mismatch)"
-                            .into(),
-                    });
-                }
-                let mut theirs = header.config.clone();
-                theirs.output = cfg.output.clone();
-                // Decimation happens after the optimisation, so a resume may change it.
-                theirs.mesh.decimate = cfg.mesh.decimate;
-                theirs.mesh.decimate_max_error = cfg.mesh.decimate_max_error;
-                theirs.mesh.decimate_colour_weight = cfg.mesh.decimate_colour_weight;
-                if theirs != cfg {
-                    return Err(DesignError::Resume {
-                        path,
-                        message: format!(
-                            "the configuration differs from the checkpoint's in: {}",
-                            differing_keys(&theirs, &cfg).join(", ")
-                        ),
-                    });
-                }
-                prior_optimize = header.optimize_seconds;
-                st
-            }
+        let (mut st, prior) = initial_state(field, &cfg, &inputs, resume)?;
+        let run = RunContext {
+            problem: &problem,
+            inputs: &inputs,
+            front,
+            mirror,
+            ckpt_path: out_dir.join(checkpoint::FILE_NAME),
+            t_opt,
+            prior_optimize: prior,
         };
-        let bar = if progress {
-            let b = ProgressBar::new(cfg.iters as u64);
-            b.set_style(
-                ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg} (ETA {eta})")
-                    .unwrap()
-                    .progress_chars("=> "),
-            );
-            b.set_prefix(format!("design {}³ {}", cfg.grid, cfg.method.name()));
-            b
-        } else {
-            ProgressBar::hidden()
-        };
-        bar.set_position(st.next_iter as u64);
-        let ckpt_path = out_dir.join(checkpoint::FILE_NAME);
-        let header_for = |s: &OptimState, secs: f64| CheckpointHeader {
-            next_iter: s.next_iter,
-            config: cfg.clone(),
-            scene: scene.source.clone(),
-            scene_toml: Some(scene.to_toml()),
-            front: front.to_path_buf(),
-            mirror: mirror.to_path_buf(),
-            front_sha256: front_sha.clone(),
-            mirror_sha256: mirror_sha.clone(),
-            fields,
-            adam_logit_steps: s.adam_logits.steps,
-            adam_colour_steps: s.adam_colours.iter().map(|a| a.steps).collect(),
-            log: s.log.clone(),
-            pac: s.pac.clone(),
-            optimize_seconds: secs,
-        };
-        let completed = optimise(&problem, &mut st, &bar, |s| {
-            checkpoint::save(
-                &ckpt_path,
-                &header_for(s, prior_optimize + t_opt.elapsed().as_secs_f64()),
-                s,
-            )
-        })?;
-        bar.finish_and_clear();
-        checkpoint::save(
-            &ckpt_path,
-            &header_for(&st, prior_optimize + t_opt.elapsed().as_secs_f64()),
-            &st,
-        )?;
-        if !completed {
+        if !run_optimisation(&run, &mut st, progress)? {
             return Ok(DesignSummary {
                 out_dir: out_dir.to_path_buf(),
                 method: cfg.method,
@@ -263,7 +155,7 @@ pub fn run_design_resumable(
                 mesh: None,
                 timings: Timings {
                     targets: time_targets,
-                    optimize: prior_optimize + t_opt.elapsed().as_secs_f64(),
+                    optimize: prior + t_opt.elapsed().as_secs_f64(),
                     mesh: 0.0,
                     total: t_total.elapsed().as_secs_f64(),
                 },
@@ -271,39 +163,346 @@ pub fn run_design_resumable(
                 warnings,
             });
         }
-        let fp = final_params(&cfg);
-        let (mut occ, mut dens) = (Vec::new(), Vec::new());
-        st.field.evaluate(fp, &mut occ, &mut dens);
-        if cfg.pac.enabled {
-            let mut report = run_pac(
-                &problem,
-                &mut st.field,
-                &occ,
-                cfg.pac.final_threshold,
-                &dens,
-                cfg.iters,
-            );
-            st.field.evaluate(fp, &mut occ, &mut dens);
-            report.isolated_voxels +=
-                drop_small_solids(&mut st.field, &occ, cfg.mesh.iso, &cfg.pac);
-            st.pac.push(report);
-            st.field.evaluate(fp, &mut occ, &mut dens);
-        }
-        let colour = if cfg.method == Method::Sar {
-            let solid: Vec<bool> = occ.iter().map(|&o| o > cfg.mesh.iso).collect();
-            projection_colours(&geom, &solid, &centre, [&ta, &tb], cfg.field.init_colour)
-        } else {
-            st.field.export_colour()
-        };
-        state = Some(st);
-        (occ, dens, colour)
+        let grids = final_grids(&problem, &mut st, &centre, targets);
+        (grids, Some(st), prior)
     };
+    let FinalGrids {
+        mut occupancy,
+        density,
+        colour,
+    } = grids;
     let time_optimize = prior_optimize + t_opt.elapsed().as_secs_f64();
 
-    // Mesh.
     let t_mesh = Instant::now();
-    let filled_cavities = fill_cavities(&geom, &mut occupancy, cfg.mesh.iso);
-    let mut mesh = extract_surface(&geom, &occupancy, cfg.mesh.iso);
+    let mesh = extract_mesh(&problem.geom, &mut occupancy, &colour, &cfg, &mut warnings)?;
+    let time_mesh = t_mesh.elapsed().as_secs_f64();
+
+    let m = design_metrics(&problem, &occupancy, &density, &colour, &centre, targets);
+
+    write_outputs(
+        out_dir,
+        &mesh.mesh,
+        &problem.geom,
+        &occupancy,
+        &colour,
+        &m.renders,
+        targets,
+    )?;
+    let timings = Timings {
+        targets: time_targets,
+        optimize: time_optimize,
+        mesh: time_mesh,
+        total: t_total.elapsed().as_secs_f64(),
+    };
+    let rss = peak_rss_bytes();
+    let json = design_json(&DesignRecord {
+        cfg: &cfg,
+        scene: &scene,
+        front,
+        mirror,
+        front_sha: &inputs.front_sha,
+        mirror_sha: &inputs.mirror_sha,
+        render_size: (w, h),
+        timings,
+        peak_rss_bytes: rss,
+        state: state.as_ref(),
+        targets,
+        metrics: m.metrics,
+        soft_metrics: m.soft_metrics,
+        stats: &mesh.stats,
+        filled_cavities: mesh.filled_cavities,
+        decimation: mesh.decimation,
+        geom: &problem.geom,
+        warnings: &warnings,
+    });
+    write_design_json(out_dir, &json)?;
+    Ok(DesignSummary {
+        out_dir: out_dir.to_path_buf(),
+        method: cfg.method,
+        grid: cfg.grid,
+        iters: cfg.iters,
+        seed: cfg.seed,
+        completed: true,
+        iterations_done: cfg.iters,
+        iou: [m.metrics[0].0, m.metrics[1].0],
+        colour_error: [m.metrics[0].1, m.metrics[1].1],
+        mesh: Some(mesh.stats),
+        timings,
+        peak_rss_bytes: rss,
+        warnings,
+    })
+}
+
+/// The two targets at the design resolution and at PAC's scoring resolution, the pair's
+/// warnings and the inputs' hashes.
+struct Inputs {
+    width: u32,
+    height: u32,
+    front: Target,
+    mirror: Target,
+    score_front: Target,
+    score_mirror: Target,
+    warnings: Vec<String>,
+    front_sha: String,
+    mirror_sha: String,
+}
+
+impl Inputs {
+    /// Everything the optimisation keeps fixed.
+    fn problem<'a>(&self, scene: &'a Scene, cfg: &'a DesignConfig) -> Problem<'a> {
+        let geom = GridGeometry::new(scene, cfg.grid);
+        let spacing = scene.object.extent / cfg.points_per_side() as f32;
+        let vt = |t: &Target, o: &Target| ViewTargets::new(t, o, &cfg.pwa, &cfg.shape_loss);
+        let (ta, tb, sa, sb) = (
+            &self.front,
+            &self.mirror,
+            &self.score_front,
+            &self.score_mirror,
+        );
+        Problem {
+            scene,
+            cfg,
+            geom,
+            width: self.width,
+            height: self.height,
+            targets: [vt(ta, tb), vt(tb, ta)],
+            score_targets: [vt(sa, sb), vt(sb, sa)],
+            spacing,
+        }
+    }
+}
+
+/// Loads both pictures as targets in the design views' frame.
+fn prepare_targets(
+    scene: &Scene,
+    front: &Path,
+    mirror: &Path,
+    cfg: &DesignConfig,
+) -> Result<Inputs, DesignError> {
+    let (w, h) = cfg.render_size(scene.viewer.image_size);
+    let ta = load_target_with(front, w, h, &cfg.targets)?;
+    let tb = load_target_with(mirror, w, h, &cfg.targets)?;
+    let ds = cfg.pac.score_downsample;
+    let (sw, sh) = ((w / ds).max(8), (h / ds).max(8));
+    let sa = load_target_with(front, sw, sh, &cfg.targets)?;
+    let sb = load_target_with(mirror, sw, sh, &cfg.targets)?;
+    let warnings = pair_warnings(&ta, &tb, cfg.grid, &cfg.targets);
+    let front_sha = sha256_file(front)?;
+    let mirror_sha = sha256_file(mirror)?;
+    Ok(Inputs {
+        width: w,
+        height: h,
+        front: ta,
+        mirror: tb,
+        score_front: sa,
+        score_mirror: sb,
+        warnings,
+        front_sha,
+        mirror_sha,
+    })
+}
+
+/// The initial field: one colour field, or two for `automia-dual`.
+fn initialise_field(cfg: &DesignConfig, geom: GridGeometry) -> DesignField {
+    let fields = if cfg.method == Method::AutomiaDual {
+        2
+    } else {
+        1
+    };
+    DesignField::new(geom, &cfg.field, fields)
+}
+
+/// The final occupancy, density and exported colour of a design.
+struct FinalGrids {
+    occupancy: Vec<f32>,
+    density: Vec<f32>,
+    colour: Vec<[f32; 3]>,
+}
+
+/// The `sa` baseline: the visual hull, coloured by projection.
+fn visual_hull_grids(
+    problem: &Problem,
+    field: &DesignField,
+    centre: &[DesignView; 2],
+    targets: [&Target; 2],
+) -> Result<FinalGrids, DesignError> {
+    let (cfg, geom) = (problem.cfg, &problem.geom);
+    let solid = visual_hull(geom, &field.region, centre, targets);
+    if !solid.iter().any(|&s| s) {
+        return Err(DesignError::Mesh(
+            "the visual hull of the two silhouettes is empty: no voxel projects into both targets"
+                .into(),
+        ));
+    }
+    let occ: Vec<f32> = solid.iter().map(|&s| s as u8 as f32).collect();
+    let colour = projection_colours(geom, &solid, centre, targets, cfg.field.init_colour);
+    Ok(FinalGrids {
+        occupancy: occ.clone(),
+        density: occ,
+        colour,
+    })
+}
+
+/// A fresh optimiser state, or the one in `resume/checkpoint` after checking that it was
+/// made from the same inputs and configuration; with the optimisation seconds spent before.
+fn initial_state(
+    field: DesignField,
+    cfg: &DesignConfig,
+    inputs: &Inputs,
+    resume: Option<&Path>,
+) -> Result<(OptimState, f64), DesignError> {
+    let Some(dir) = resume else {
+        return Ok((OptimState::new(field), 0.0));
+    };
+    let path = dir.join(checkpoint::FILE_NAME);
+    let (header, st) = checkpoint::load(&path, field)?;
+    if header.front_sha256 != inputs.front_sha || header.mirror_sha256 != inputs.mirror_sha {
+        return Err(DesignError::Resume {
+            path,
+            message: "the input images differ from the checkpoint's (SHA-256 mismatch)".into(),
+        });
+    }
+    let mut theirs = header.config.clone();
+    theirs.output = cfg.output.clone();
+    // Decimation happens after the optimisation, so a resume may change it.
+    theirs.mesh.decimate = cfg.mesh.decimate;
+    theirs.mesh.decimate_max_error = cfg.mesh.decimate_max_error;
+    theirs.mesh.decimate_colour_weight = cfg.mesh.decimate_colour_weight;
+    if theirs != *cfg {
+        return Err(DesignError::Resume {
+            path,
+            message: format!(
+                "the configuration differs from the checkpoint's in: {}",
+                differing_keys(&theirs, cfg).join(", ")
+            ),
+        });
+    }
+    Ok((st, header.optimize_seconds))
+}
+
+/// What the optimisation run needs besides its state: the problem, the inputs (for the
+/// checkpoint header), where to checkpoint and the clock.
+struct RunContext<'a> {
+    problem: &'a Problem<'a>,
+    inputs: &'a Inputs,
+    front: &'a Path,
+    mirror: &'a Path,
+    ckpt_path: PathBuf,
+    t_opt: Instant,
+    prior_optimize: f64,
+}
+
+impl RunContext<'_> {
+    fn header(&self, s: &OptimState) -> CheckpointHeader {
+        let (cfg, scene) = (self.problem.cfg, self.problem.scene);
+        CheckpointHeader {
+            next_iter: s.next_iter,
+            config: cfg.clone(),
+            scene: scene.source.clone(),
+            scene_toml: Some(scene.to_toml()),
+            front: self.front.to_path_buf(),
+            mirror: self.mirror.to_path_buf(),
+            front_sha256: self.inputs.front_sha.clone(),
+            mirror_sha256: self.inputs.mirror_sha.clone(),
+            fields: s.field.colours.len(),
+            adam_logit_steps: s.adam_logits.steps,
+            adam_colour_steps: s.adam_colours.iter().map(|a| a.steps).collect(),
+            log: s.log.clone(),
+            pac: s.pac.clone(),
+            optimize_seconds: self.prior_optimize + self.t_opt.elapsed().as_secs_f64(),
+        }
+    }
+
+    fn checkpoint(&self, s: &OptimState) -> Result<(), DesignError> {
+        checkpoint::save(&self.ckpt_path, &self.header(s), s)
+    }
+}
+
+/// Runs the optimisation with a progress bar, checkpointing on its schedule and at the end;
+/// false when it stopped early (`output.stop_after`).
+fn run_optimisation(
+    run: &RunContext,
+    st: &mut OptimState,
+    progress: bool,
+) -> Result<bool, DesignError> {
+    let cfg = run.problem.cfg;
+    let bar = if progress {
+        let b = ProgressBar::new(cfg.iters as u64);
+        b.set_style(
+            ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg} (ETA {eta})")
+                .unwrap()
+                .progress_chars("=> "),
+        );
+        b.set_prefix(format!("design {}³ {}", cfg.grid, cfg.method.name()));
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_position(st.next_iter as u64);
+    let completed = optimise(run.problem, st, &bar, |s| run.checkpoint(s))?;
+    bar.finish_and_clear();
+    run.checkpoint(st)?;
+    Ok(completed)
+}
+
+/// The final mapping, the final PAC (with isolated voxels dropped) and the exported colour
+/// (`sar` optimises none: colours by projection).
+fn final_grids(
+    problem: &Problem,
+    st: &mut OptimState,
+    centre: &[DesignView; 2],
+    targets: [&Target; 2],
+) -> FinalGrids {
+    let (cfg, geom) = (problem.cfg, &problem.geom);
+    let fp = final_params(cfg);
+    let (mut occ, mut dens) = (Vec::new(), Vec::new());
+    st.field.evaluate(fp, &mut occ, &mut dens);
+    if cfg.pac.enabled {
+        let mut report = run_pac(
+            problem,
+            &mut st.field,
+            &occ,
+            cfg.pac.final_threshold,
+            &dens,
+            cfg.iters,
+        );
+        st.field.evaluate(fp, &mut occ, &mut dens);
+        report.isolated_voxels += drop_small_solids(&mut st.field, &occ, cfg.mesh.iso, &cfg.pac);
+        st.pac.push(report);
+        st.field.evaluate(fp, &mut occ, &mut dens);
+    }
+    let colour = if cfg.method == Method::Sar {
+        let solid: Vec<bool> = occ.iter().map(|&o| o > cfg.mesh.iso).collect();
+        projection_colours(geom, &solid, centre, targets, cfg.field.init_colour)
+    } else {
+        st.field.export_colour()
+    };
+    FinalGrids {
+        occupancy: occ,
+        density: dens,
+        colour,
+    }
+}
+
+/// The printed mesh and what making it did.
+struct DesignMesh {
+    mesh: TriangleMesh,
+    stats: MeshStats,
+    decimation: Option<DecimateReport>,
+    filled_cavities: usize,
+}
+
+/// Fills cavities, extracts the iso-surface, smooths it, bakes the colours and decimates
+/// when asked (keeping the full mesh, with a warning, if decimation breaks the surface).
+fn extract_mesh(
+    geom: &GridGeometry,
+    occupancy: &mut [f32],
+    colour: &[[f32; 3]],
+    cfg: &DesignConfig,
+    warnings: &mut Vec<String>,
+) -> Result<DesignMesh, DesignError> {
+    let filled_cavities = fill_cavities(geom, occupancy, cfg.mesh.iso);
+    let mut mesh = extract_surface(geom, occupancy, cfg.mesh.iso);
     if mesh.triangles.is_empty() {
         return Err(DesignError::Mesh(format!(
             "the design is empty: no voxel's occupancy exceeds the iso level {} after {} iterations",
@@ -316,7 +515,7 @@ pub fn run_design_resumable(
         cfg.mesh.taubin_lambda,
         cfg.mesh.taubin_mu,
     );
-    bake_colours(&mut mesh, &geom, &occupancy, &colour, cfg.mesh.colour_inset);
+    bake_colours(&mut mesh, geom, occupancy, colour, cfg.mesh.colour_inset);
     mesh.validate().map_err(DesignError::Mesh)?;
     let mut stats = mesh_stats(&mesh);
     let mut decimation = None;
@@ -351,159 +550,57 @@ pub fn run_design_resumable(
             stats.components
         ));
     }
-    let time_mesh = t_mesh.elapsed().as_secs_f64();
+    Ok(DesignMesh {
+        mesh,
+        stats,
+        decimation,
+        filled_cavities,
+    })
+}
 
-    // Design-time metrics at the nominal angle, rendering what gets printed: the solid
-    // inside the mesh's iso-surface (opaque), with the exported colours. The soft final
-    // density's renders are reported beside them.
+/// The design-time renders and (IoU, colour error) per view at the nominal angle.
+struct DesignMetrics {
+    /// Renders of the printed solid (the previews).
+    renders: [Vec<Pixel>; 2],
+    metrics: [(f32, f32); 2],
+    soft_metrics: [(f32, f32); 2],
+}
+
+/// Design-time metrics at the nominal angle, rendering what gets printed: the solid inside
+/// the mesh's iso-surface (opaque), with the exported colours. The soft final density's
+/// renders are reported beside them.
+fn design_metrics(
+    problem: &Problem,
+    occupancy: &[f32],
+    density: &[f32],
+    colour: &[[f32; 3]],
+    centre: &[DesignView; 2],
+    targets: [&Target; 2],
+) -> DesignMetrics {
+    let (cfg, geom) = (problem.cfg, &problem.geom);
     let solid: Vec<f32> = occupancy
         .iter()
         .map(|&o| (o > cfg.mesh.iso) as u8 as f32)
         .collect();
     let settings = problem.settings();
-    let targets = [&ta, &tb];
     let render_both = |dens: &[f32]| {
         let mut blocks = BlockGrid::default();
-        blocks.build(&geom, dens, cfg.render.block_size);
+        blocks.build(geom, dens, cfg.render.block_size);
         let vol = Volume {
-            geom: &geom,
+            geom,
             density: dens,
-            colour: Some(&colour),
+            colour: Some(colour),
             blocks: &blocks,
         };
-        [0, 1].map(|v| render_view(&vol, &centre[v], spacing, &settings))
+        [0, 1].map(|v| render_view(&vol, &centre[v], problem.spacing, &settings))
     };
     let renders = render_both(&solid);
     let metrics = [0, 1].map(|v| mask_metrics(&renders[v], &targets[v].mask, &targets[v].colour));
-    let soft = render_both(&density);
+    let soft = render_both(density);
     let soft_metrics = [0, 1].map(|v| mask_metrics(&soft[v], &targets[v].mask, &targets[v].colour));
-
-    // Outputs.
-    let io = |p: PathBuf, r: std::io::Result<()>| r.map_err(|e| DesignError::io(p, e));
-    let ply = out_dir.join("design.ply");
-    io(ply.clone(), mesh.write_ply(&ply, PlyColours::SrgbUchar))?;
-    let obj = out_dir.join("design.obj");
-    io(obj.clone(), mesh.write_obj(&obj))?;
-    let n = geom.n;
-    let dpath = out_dir.join("density.npy");
-    io(dpath.clone(), write_npy(&dpath, &[n, n, n], &occupancy))?;
-    let cpath = out_dir.join("color.npy");
-    io(
-        cpath.clone(),
-        write_npy(&cpath, &[n, n, n, 3], colour.as_flattened()),
-    )?;
-    for (v, name) in ["preview_direct.png", "preview_mirror.png"]
-        .iter()
-        .enumerate()
-    {
-        let p = out_dir.join(name);
-        io(
-            p.clone(),
-            write_png(&p, &preview_image(&renders[v], targets[v])),
-        )?;
+    DesignMetrics {
+        renders,
+        metrics,
+        soft_metrics,
     }
-    let timings = Timings {
-        targets: time_targets,
-        optimize: time_optimize,
-        mesh: time_mesh,
-        total: t_total.elapsed().as_secs_f64(),
-    };
-    let rss = peak_rss_bytes();
-    let (log, pac) = match &state {
-        Some(s) => (
-            serde_json::to_value(&s.log).unwrap(),
-            serde_json::to_value(&s.pac).unwrap(),
-        ),
-        None => (serde_json::json!([]), serde_json::json!([])),
-    };
-    let view_json = |v: usize| {
-        serde_json::json!({
-            "iou": metrics[v].0,
-            "color_error": metrics[v].1,
-            "foreground_fraction": targets[v].foreground_fraction,
-            "foreground_from": targets[v].foreground_from,
-            "source_size": [targets[v].source_size.0, targets[v].source_size.1],
-        })
-    };
-    let centre_angle = scenes::angles::centre_angle(&scene.viewer);
-    let json = serde_json::json!({
-        "method": cfg.method.name(),
-        "seed": cfg.seed,
-        "grid": cfg.grid,
-        "iters": cfg.iters,
-        "projection": projection.to_string(),
-        "scene": scene.source.as_ref().map(|p| p.display().to_string()),
-        "scene_name": scene.display_name(),
-        "render_size": [w, h],
-        "inputs": {
-            "front": {"path": front.display().to_string(), "sha256": front_sha},
-            "mirror": {"path": mirror.display().to_string(), "sha256": mirror_sha},
-        },
-        "config": cfg,
-        "timings_s": timings,
-        "peak_rss_bytes": rss,
-        "threads": rayon::current_num_threads(),
-        "loss_log": log,
-        "pac": pac,
-        "design_metrics": {
-            "angle": centre_angle,
-            "rendered": "the solid occupancy > mesh.iso, opaque, with the exported colours",
-            "direct": view_json(0),
-            "mirror": view_json(1),
-            "soft_density": {
-                "direct": {"iou": soft_metrics[0].0, "color_error": soft_metrics[0].1},
-                "mirror": {"iou": soft_metrics[1].0, "color_error": soft_metrics[1].1},
-            },
-        },
-        "mesh": {
-            "vertices": stats.vertices,
-            "triangles": stats.triangles,
-            "components": stats.components,
-            "watertight": stats.watertight,
-            "oriented": stats.oriented,
-            "volume_cm3": stats.volume_cm3,
-            "filled_cavity_voxels": filled_cavities,
-            "decimation": decimation.map(|d| serde_json::json!({
-                "keep": cfg.mesh.decimate,
-                "triangles_before": d.triangles_before,
-                "triangles_after": d.triangles_after,
-                "max_deviation_m": d.error,
-            })),
-        },
-        "grid_files": {
-            "density.npy": "occupancy sigmoid(t1·logit − b) in [0, 1] at voxel centres, shape (N, N, N) indexed [z][y][x]; the mesh is its iso-surface at mesh.iso",
-            "color.npy": "sRGB colour in [0, 1] (the printed field), shape (N, N, N, 3) indexed [z][y][x][channel]",
-            "origin_m": geom.min.to_array(),
-            "voxel_m": geom.voxel,
-        },
-        "stabilisers": {
-            "pac": cfg.pac.enabled,
-            "pwa": cfg.pwa.enabled,
-            "ivp": cfg.ivp.enabled,
-            "scd": cfg.scd.enabled,
-        },
-        "warnings": warnings,
-    });
-    let jpath = out_dir.join("design.json");
-    let text =
-        serde_json::to_string_pretty(&json).map_err(|e| DesignError::Config(e.to_string()))?;
-    io(
-        jpath.clone(),
-        scenes::atomic::write_bytes(&jpath, text.as_bytes()),
-    )?;
-    Ok(DesignSummary {
-        out_dir: out_dir.to_path_buf(),
-        method: cfg.method,
-        grid: cfg.grid,
-        iters: cfg.iters,
-        seed: cfg.seed,
-        completed: true,
-        iterations_done: cfg.iters,
-        iou: [metrics[0].0, metrics[1].0],
-        colour_error: [metrics[0].1, metrics[1].1],
-        mesh: Some(stats),
-        timings,
-        peak_rss_bytes: rss,
-        warnings,
-    })
 }

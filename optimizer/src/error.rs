@@ -38,8 +38,10 @@ pub enum TargetError {
 pub enum DesignError {
     #[error(transparent)]
     Target(#[from] TargetError),
+    #[error("configuration: {0}")]
+    Config(#[from] ConfigError),
     #[error("{0}")]
-    Config(String),
+    Json(#[from] serde_json::Error),
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,
@@ -57,6 +59,51 @@ impl DesignError {
         DesignError::Io {
             path: path.into(),
             source,
+        }
+    }
+}
+
+/// A configuration the design cannot run with; the message names the field.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The TOML does not parse, or names an unknown key.
+    #[error("{}", .0.to_string().trim_end())]
+    Toml(#[from] toml::de::Error),
+    #[error("{field}: non-finite value {value}")]
+    NonFinite { field: String, value: f32 },
+    #[error("{field}: {value} must lie in [0, 1]")]
+    NotUnit { field: &'static str, value: f32 },
+    /// Any other range or consistency rule, stated in full.
+    #[error("{0}")]
+    Rule(String),
+}
+
+/// One message for the three "every this many iterations" counts, whichever is zero.
+pub(crate) const EVERY_AT_LEAST_ONE: &str =
+    "ivp.update_every, pac.every and output.log_every must be at least 1";
+
+impl ConfigError {
+    pub(crate) fn rule(message: impl Into<String>) -> ConfigError {
+        ConfigError::Rule(message.into())
+    }
+
+    /// The first non-finite value of `fields`, named.
+    pub(crate) fn finite(fields: &[(&str, f32)]) -> Result<(), ConfigError> {
+        match fields.iter().find(|(_, v)| !v.is_finite()) {
+            Some(&(field, value)) => Err(ConfigError::NonFinite {
+                field: field.to_string(),
+                value,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// `value` must lie in [0, 1].
+    pub(crate) fn unit(field: &'static str, value: f32) -> Result<(), ConfigError> {
+        if (0.0..=1.0).contains(&value) {
+            Ok(())
+        } else {
+            Err(ConfigError::NotUnit { field, value })
         }
     }
 }

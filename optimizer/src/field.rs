@@ -2,9 +2,59 @@
 //! `automia-dual` baseline), the design region, and the mapping from logits to occupancy
 //! `o = sigmoid(t1·logit − b)` and density `ρ = clip(o·t2, 0, 1)` (DESIGN.md §8).
 
-use crate::config::FieldConfig;
+use crate::error::ConfigError;
 use crate::grid::GridGeometry;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The optimised grid: initialisation and the design region.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FieldConfig {
+    /// Initial logit inside the centred init cube (default 1.5).
+    pub init_inside: f32,
+    /// Initial logit elsewhere (default −1.0).
+    pub init_outside: f32,
+    /// Side of the centred init cube as a share of the grid (default 0.85).
+    pub init_fraction: f32,
+    /// Side of the centred design region as a share of the grid (default 0.95); voxels outside
+    /// are masked to zero density, which also keeps the marching surface closed.
+    pub design_fraction: f32,
+    /// Initial colour of every voxel, sRGB (default mid grey).
+    pub init_colour: [f32; 3],
+}
+
+impl Default for FieldConfig {
+    fn default() -> Self {
+        FieldConfig {
+            init_inside: 1.5,
+            init_outside: -1.0,
+            init_fraction: 0.85,
+            design_fraction: 0.95,
+            init_colour: [0.5, 0.5, 0.5],
+        }
+    }
+}
+
+impl FieldConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::finite(&[
+            ("field.init_inside", self.init_inside),
+            ("field.init_outside", self.init_outside),
+            ("field.init_fraction", self.init_fraction),
+            ("field.design_fraction", self.design_fraction),
+        ])?;
+        for c in self.init_colour {
+            ConfigError::finite(&[("field.init_colour", c)])?;
+        }
+        ConfigError::unit("field.init_fraction", self.init_fraction)?;
+        ConfigError::unit("field.design_fraction", self.design_fraction)?;
+        if self.design_fraction <= 0.0 {
+            return Err(ConfigError::rule("field.design_fraction: must be positive"));
+        }
+        Ok(())
+    }
+}
 
 /// Parameters of the logit → density mapping at one iteration.
 #[derive(Debug, Clone, Copy, PartialEq)]

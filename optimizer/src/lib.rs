@@ -1,53 +1,79 @@
 //! AutoMIA: from two target images to a printable, vertex-coloured mirror-illusion mesh, and
 //! the baselines it is compared with (DESIGN.md §3, §4, §8).
 //!
-//! Pipeline: [`targets`] (images to masks and colours in the view frame) → [`optimize`]
-//! (density logits and one colour field, differentiable emission–absorption rendering of the
-//! direct and mirror views with the stabilisers [`pac`], [`pwa`], [`ivp`] and SCD in
-//! [`schedule`]) → [`marching`] → [`smoothing`] → [`bake`] → outputs ([`design`]).
+//! Pipeline ([`run_design`], the steps in `design.rs`): targets (images to masks and colours
+//! in the view frame) → [`optimise`] (density logits and one colour field, differentiable
+//! emission–absorption rendering of the direct and mirror views with the [`stabilisers`] PAC,
+//! PWA, IVP and SCD) → the mesh stage (marching cubes, Taubin smoothing, colour bake,
+//! decimation) → the output files (`io/`).
 //!
-//! The renderer follows PyTorch3D's split: [`ray_sampler`] decides which rays and which
-//! points along them, [`raymarcher`] accumulates emission–absorption and back-propagates it,
-//! [`gradients`] sums the per-point gradients into the grid deterministically.
+//! The [`render`]er follows PyTorch3D's split: a ray sampler decides which rays and which
+//! points along them, a raymarcher accumulates emission–absorption and back-propagates it, the
+//! gradients are summed into the grid deterministically, and [`render::VolumeRenderer`] joins
+//! them for one training batch.
+//!
+//! Each stage's configuration and its `validate` live beside the stage; [`DesignConfig`]
+//! assembles them.
 
 // Grid code indexes several arrays by the same voxel or channel index; index loops say so
 // more plainly than zipped iterators.
 #![allow(clippy::needless_range_loop)]
 
-pub mod adam;
-pub mod bake;
-pub mod baselines;
-pub mod checkpoint;
-pub mod components;
-pub mod config;
-pub mod decimate;
+/// Adam with per-parameter moments, stepping the live voxels only.
+mod adam;
+/// The shadow-art baselines: visual hull and colours by projection.
+mod baselines;
+/// `DesignConfig`: the method, the grid, the targets' segmentation, the schedule, and each
+/// stage's configuration.
+mod config;
+// Left as it is (another refactor moves the demo pictures); `pub` because the CLI tests and
+// the bench example draw their pairs with it.
 pub mod demo;
-pub mod design;
-pub mod distance;
-pub mod error;
-pub mod field;
-pub mod gradients;
-pub mod grid;
-pub mod ivp;
-pub mod live;
+/// `run_design`: the design run as named steps.
+mod design;
+/// Euclidean distance transform of a mask (PWA's far weights).
+mod distance;
+/// Typed errors: targets, configuration, the design run.
+mod error;
+/// The optimised grid (logits, colours, design region) and its occupancy blocks.
+mod field;
+/// The design cube's voxel geometry and trilinear sampling.
+mod grid;
+/// Live voxels: the runs of rows the renderer can reach this iteration.
+mod live;
+/// Pixel losses and grid regularisers.
+// A namespace: the loss terms and their gradients, used by the gradient tests.
 pub mod losses;
-pub mod marching;
-pub mod mesh_stats;
-pub mod npy;
-pub mod optimize;
-pub mod pac;
-pub mod preview;
-pub mod pwa;
-pub mod ray_sampler;
-pub mod raymarcher;
-pub mod regularisers;
-pub mod render;
-pub mod schedule;
-pub mod smoothing;
-pub mod targets;
+/// The optimisation loop: `Problem`, `OptimState`, `optimise`.
+mod optimise;
+/// Everything that changes with the iteration (density mapping, learning rate, ramps).
+mod schedule;
+/// Target images to masks and colours in the view frame.
+mod targets;
 
-pub use config::{DesignConfig, Method, ScdMode, GRID_RANGE};
-pub use design::{peak_rss_bytes, run_design, run_design_resumable, DesignSummary, Timings};
-pub use error::{DesignError, TargetError};
-pub use mesh_stats::MeshStats;
+/// Checkpoint, `.npy` grids, previews, `design.json`, the output folder.
+mod io;
+/// Marching cubes, smoothing, colour bake, decimation, cavities, mesh statistics.
+mod mesh;
+/// The differentiable volume renderer (ray sampler, raymarcher, gradients, VolumeRenderer).
+// A namespace: the renderer's parts are what the gradient and stabiliser tests exercise.
+pub mod render;
+/// PAC, PWA, IVP, SCD, one file each with its configuration.
+// A namespace: the four stabilisers are the method's vocabulary (`stabilisers::PacConfig`).
+pub mod stabilisers;
+
+pub use adam::{Adam, AdamConfig};
+pub use config::{DesignConfig, Method, ScheduleConfig, SchedulePhase, TargetConfig, GRID_RANGE};
+pub use design::{peak_rss_bytes, run_design, run_design_resumable, DesignSummary};
+pub use error::{ConfigError, DesignError, TargetError};
+pub use field::{BlockGrid, DensityParams, DesignField, FieldConfig};
+pub use grid::GridGeometry;
+// `mia design --resume` and the bench read and clear checkpoints by this path.
+pub use io::{checkpoint, OutputConfig, Timings};
+// demo.rs (left as it is: it moves to another crate) writes its pictures by this path.
+use io::preview;
+pub use mesh::{MeshConfig, MeshStats};
+pub use optimise::{optimise, run_pac, LogEntry, OptimState, Problem};
+pub use schedule::{density_params, final_params, learning_rate};
+pub use stabilisers::ScdMode;
 pub use targets::{load_target, load_target_with, Target};

@@ -1,42 +1,10 @@
 //! Everything that changes with the iteration: the density mapping (T1, T2, b), the learning
-//! rate, the outside-term ramp, the regulariser ramps and SCD's stages.
+//! rate, the outside-term ramp, the regulariser ramps and SCD's stage (its rule is in
+//! `stabilisers/scd.rs`).
 
-use crate::config::{DesignConfig, Method, ScdMode};
+use crate::config::{DesignConfig, Method};
 use crate::field::DensityParams;
-use serde::Serialize;
-
-/// SCD's stages: which losses count and which parameters move.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Stage {
-    Shape,
-    Joint,
-    Colour,
-}
-
-impl Stage {
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Shape => "shape",
-            Stage::Joint => "joint",
-            Stage::Colour => "colour",
-        }
-    }
-}
-
-/// What one iteration optimises.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StagePlan {
-    pub stage: Stage,
-    pub move_density: bool,
-    pub move_colour: bool,
-    /// Weight of the shape loss.
-    pub shape_weight: f32,
-    /// Weight of the colour losses.
-    pub colour_weight: f32,
-    /// Colour learning rate relative to the logits'.
-    pub colour_lr_factor: f32,
-}
+use crate::stabilisers::StagePlan;
 
 /// Share of the run done at iteration `it` of `iters` (0 at the first, <1 at the last).
 pub fn progress(it: usize, iters: usize) -> f32 {
@@ -112,39 +80,10 @@ pub fn sparsity_ramp(cfg: &DesignConfig, it: usize) -> f32 {
     }
 }
 
+/// SCD's plan for iteration `it` (`sar` optimises no colour).
 pub fn stage_plan(cfg: &DesignConfig, it: usize) -> StagePlan {
-    let s = progress(it, cfg.iters);
-    let colour_allowed = cfg.method != Method::Sar;
-    let plan = |stage: Stage, shape: f32, colour: f32, lr: f32| StagePlan {
-        stage,
-        move_density: stage != Stage::Colour,
-        move_colour: stage != Stage::Shape && colour_allowed,
-        shape_weight: shape,
-        colour_weight: if colour_allowed { colour } else { 0.0 },
-        colour_lr_factor: lr,
-    };
-    let scd = &cfg.scd;
-    if !scd.enabled || !colour_allowed {
-        return plan(Stage::Joint, 1.0, 1.0, 1.0);
-    }
-    match scd.mode {
-        ScdMode::ThreeStage => {
-            if s < scd.shape_end {
-                plan(Stage::Shape, 1.0, 0.0, 1.0)
-            } else if s < scd.joint_end {
-                plan(Stage::Joint, 1.0, scd.joint_colour_weight, 1.0)
-            } else {
-                plan(Stage::Colour, 0.0, 1.0, scd.colour_stage_lr_factor)
-            }
-        }
-        ScdMode::TwoStage => {
-            if s < scd.two_stage_shape_end {
-                plan(Stage::Shape, 1.0, 0.0, 1.0)
-            } else {
-                plan(Stage::Colour, 0.0, 1.0, scd.colour_stage_lr_factor)
-            }
-        }
-    }
+    cfg.scd
+        .plan(progress(it, cfg.iters), cfg.method != Method::Sar)
 }
 
 #[cfg(test)]

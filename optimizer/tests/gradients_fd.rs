@@ -7,12 +7,12 @@
 
 mod common;
 
-use optimizer::config::DesignConfig;
-use optimizer::field::{BlockGrid, DensityParams, DesignField};
-use optimizer::gradients::{GradBuckets, PointGrad};
 use optimizer::losses::{pixel_losses, LossTerms, PixelGrad, PixelLossWeights};
-use optimizer::ray_sampler::{design_views, sample_batch, RayBatch};
-use optimizer::raymarcher::{backward, forward, MarchSettings, Volume};
+use optimizer::render::{backward, forward, MarchSettings, Volume};
+use optimizer::render::{design_views, sample_batch, RayBatch};
+use optimizer::render::{GradBuckets, PointGrad};
+use optimizer::DesignConfig;
+use optimizer::{BlockGrid, DensityParams, DesignField};
 use scenes::{Projection, ViewerAngle};
 
 const P: DensityParams = DensityParams {
@@ -64,7 +64,7 @@ fn loss(
         termination: 0.0,
         skip: 0.0,
     };
-    let mut records: Vec<Vec<optimizer::raymarcher::Point>> = Vec::new();
+    let mut records: Vec<Vec<optimizer::render::Point>> = Vec::new();
     let pixels: Vec<_> = batch
         .points
         .iter()

@@ -10,14 +10,16 @@ mod common;
 
 use glam::Vec3;
 use indicatif::ProgressBar;
-use optimizer::config::{DesignConfig, PwaConfig, ScdMode, ShapeLossConfig};
-use optimizer::field::{DensityParams, DesignField};
-use optimizer::optimize::{optimise, run_pac, OptimState};
-use optimizer::pwa::ViewTargets;
-use optimizer::schedule::final_params;
+use optimizer::final_params;
+use optimizer::losses::ShapeLossConfig;
+use optimizer::stabilisers::PwaConfig;
+use optimizer::stabilisers::ViewTargets;
+use optimizer::{optimise, run_pac, OptimState};
+use optimizer::{DensityParams, DesignField};
+use optimizer::{DesignConfig, ScdMode};
 use scenes::Projection;
 
-fn pixel_in(view: &optimizer::ray_sampler::DesignView, t: &ViewTargets, p: Vec3) -> bool {
+fn pixel_in(view: &optimizer::render::DesignView, t: &ViewTargets, p: Vec3) -> bool {
     match view.project(p) {
         Some((x, y)) if x >= 0.0 && y >= 0.0 && x < t.width as f32 && y < t.height as f32 => {
             t.mask[y as usize * t.width as usize + x as usize] > 0.5
@@ -189,7 +191,7 @@ fn snapshots(cfg: DesignConfig, stops: &[usize]) -> Vec<(Vec<f32>, Vec<[f32; 3]>
     for &stop in stops {
         let mut c = o.cfg.clone();
         c.output.stop_after = stop - done;
-        let p = optimizer::optimize::Problem {
+        let p = optimizer::Problem {
             cfg: &c,
             ..o.problem()
         };

@@ -5,7 +5,7 @@
 use anyhow::{Context, Result};
 use metrics::results::{Printability, ViewMetrics};
 use metrics::sl::SmoothLevel;
-use optimizer::config::TargetConfig;
+use optimizer::TargetConfig;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

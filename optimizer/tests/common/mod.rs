@@ -1,15 +1,15 @@
 //! Shared test fixtures: the default scene, a solid whose renders are the targets, problems.
 #![allow(dead_code)]
 
-use optimizer::config::DesignConfig;
-use optimizer::field::BlockGrid;
-use optimizer::grid::GridGeometry;
-use optimizer::optimize::Problem;
-use optimizer::pwa::ViewTargets;
-use optimizer::ray_sampler::DesignView;
-use optimizer::raymarcher::{MarchSettings, Volume};
 use optimizer::render::render_view;
-use optimizer::targets::Target;
+use optimizer::render::DesignView;
+use optimizer::render::{MarchSettings, Volume};
+use optimizer::stabilisers::ViewTargets;
+use optimizer::BlockGrid;
+use optimizer::DesignConfig;
+use optimizer::GridGeometry;
+use optimizer::Problem;
+use optimizer::Target;
 use scenes::{Projection, Scene};
 use std::path::{Path, PathBuf};
 
@@ -116,7 +116,7 @@ pub fn problem_for(
     let density = solid(&geom);
     let angle = scenes::angles::centre_angle(&scene.viewer);
     let make = |w: u32, h: u32| {
-        let views = optimizer::ray_sampler::design_views(&scene, &angle, w, h);
+        let views = optimizer::render::design_views(&scene, &angle, w, h);
         let a = render_alpha(&geom, &density, &views, spacing);
         let ta = target_from_alpha(&a[0], w, h, [0.9, 0.1, 0.1], "direct");
         let tb = target_from_alpha(&a[1], w, h, [0.1, 0.2, 0.9], "mirror");

@@ -8,14 +8,99 @@
 //! that one view accepts (it projects inside that target) is still removed when the other
 //! view rejects it.
 
-use crate::components::{label_components, member_neighbours};
-use crate::config::PacConfig;
+use super::pwa::ViewTargets;
+use crate::error::{ConfigError, EVERY_AT_LEAST_ONE};
 use crate::field::{BlockGrid, DesignField};
-use crate::pwa::ViewTargets;
-use crate::ray_sampler::DesignView;
-use crate::raymarcher::{MarchSettings, Volume};
+use crate::mesh::{label_components, label_components_with, member_neighbours};
 use crate::render::render_view;
+use crate::render::DesignView;
+use crate::render::{MarchSettings, Volume};
 use serde::{Deserialize, Serialize};
+
+/// PAC: pruning by component scores.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PacConfig {
+    pub enabled: bool,
+    /// Run every this many iterations (100) …
+    pub every: usize,
+    /// … after this share of the iterations (0.6).
+    pub start: f32,
+    /// Components are 26-connected sets of voxels with density > max(min_threshold,
+    /// t2_factor·T2) (0.15, 0.3).
+    pub min_threshold: f32,
+    pub t2_factor: f32,
+    /// Components under this share of the grid's voxels are dropped unscored (0.001).
+    pub min_size: f32,
+    /// Score `iou·IoU − out·Out − fill·Fill + size·ln(size / largest)` (1, 1, 0.3, 0.05).
+    pub w_iou: f32,
+    pub w_out: f32,
+    pub w_fill: f32,
+    pub w_size: f32,
+    /// Keep at most this many components (4) with a score of at least `min_score` (0.1);
+    /// the best one is always kept.
+    pub keep: usize,
+    pub min_score: f32,
+    /// Voxels with fewer occupied 26-neighbours than this are dropped (4).
+    pub min_neighbours: usize,
+    /// Final PAC before meshing at this occupancy (0.4).
+    pub final_threshold: f32,
+    /// Removed voxels get this logit (−8: occupancy about 0.0003 at t1 = 1).
+    pub removed_logit: f32,
+    /// Components are scored at the design resolution divided by this (2).
+    pub score_downsample: u32,
+}
+
+impl Default for PacConfig {
+    fn default() -> Self {
+        PacConfig {
+            enabled: true,
+            every: 100,
+            start: 0.6,
+            min_threshold: 0.15,
+            t2_factor: 0.3,
+            min_size: 0.001,
+            w_iou: 1.0,
+            w_out: 1.0,
+            w_fill: 0.3,
+            w_size: 0.05,
+            keep: 4,
+            min_score: 0.1,
+            min_neighbours: 4,
+            final_threshold: 0.4,
+            removed_logit: -8.0,
+            score_downsample: 2,
+        }
+    }
+}
+
+impl PacConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::finite(&[
+            ("pac.start", self.start),
+            ("pac.min_threshold", self.min_threshold),
+            ("pac.t2_factor", self.t2_factor),
+            ("pac.min_size", self.min_size),
+            ("pac.w_iou", self.w_iou),
+            ("pac.w_out", self.w_out),
+            ("pac.w_fill", self.w_fill),
+            ("pac.w_size", self.w_size),
+            ("pac.min_score", self.min_score),
+            ("pac.final_threshold", self.final_threshold),
+            ("pac.removed_logit", self.removed_logit),
+        ])?;
+        ConfigError::unit("pac.final_threshold", self.final_threshold)?;
+        if self.every == 0 {
+            return Err(ConfigError::rule(EVERY_AT_LEAST_ONE));
+        }
+        if self.score_downsample == 0 {
+            return Err(ConfigError::rule(
+                "pac.score_downsample: must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
 
 /// The views and targets components are scored against.
 pub struct PacScoring<'a> {
@@ -183,7 +268,7 @@ pub fn drop_small_solids(
 ) -> usize {
     let geom = field.geom;
     let member: Vec<bool> = value.iter().map(|&v| v > iso).collect();
-    let (labels, sizes) = crate::components::label_components_with(&geom, &member, false);
+    let (labels, sizes) = label_components_with(&geom, &member, false);
     let min_size = ((cfg.min_size * geom.len() as f32).ceil() as usize).max(1);
     let largest = (1..sizes.len()).max_by_key(|&k| (sizes[k], std::cmp::Reverse(k)));
     let mut removed = 0;

@@ -9,9 +9,9 @@
 //! colour and `A` its alpha, so a pixel that is not yet opaque is not pushed to a brighter
 //! colour to make up for it; `m_other` is the other target's mean foreground colour.
 
-use crate::config::{ColourLossConfig, ShapeLossConfig};
-use crate::pwa::ViewTargets;
-use crate::raymarcher::Pixel;
+use super::config::{ColourLossConfig, ShapeLossConfig};
+use crate::render::Pixel;
+use crate::stabilisers::ViewTargets;
 use serde::{Deserialize, Serialize};
 
 /// Loss terms (already weighted), summed over the views.

@@ -8,10 +8,61 @@
 //! around it as interior, which releases the next layer, and the interior erodes away from
 //! the inside out — the very hollowing IVP exists to stop.
 
-use crate::config::IvpConfig;
+use crate::error::{ConfigError, EVERY_AT_LEAST_ONE};
 use crate::grid::GridGeometry;
 use crate::live::LiveSet;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// IVP: interior volume preservation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IvpConfig {
+    pub enabled: bool,
+    /// A voxel is occupied when its occupancy `sigmoid(t1·logit − b)` exceeds this (0.4).
+    pub occupied: f32,
+    /// A voxel is interior when its `kernel`³ neighbourhood is all occupied (5).
+    pub kernel: usize,
+    /// Occupancy floor enforced in the interior: loss `weight · mean(relu(floor − o)²)`.
+    pub floor: f32,
+    pub weight: f32,
+    /// Recompute the interior every this many iterations (10).
+    pub update_every: usize,
+}
+
+impl Default for IvpConfig {
+    fn default() -> Self {
+        IvpConfig {
+            enabled: true,
+            occupied: 0.4,
+            kernel: 5,
+            floor: 0.6,
+            weight: 0.1,
+            update_every: 10,
+        }
+    }
+}
+
+impl IvpConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::finite(&[
+            ("ivp.occupied", self.occupied),
+            ("ivp.floor", self.floor),
+            ("ivp.weight", self.weight),
+        ])?;
+        ConfigError::unit("ivp.occupied", self.occupied)?;
+        if self.kernel.is_multiple_of(2) {
+            return Err(ConfigError::rule(format!(
+                "ivp.kernel: {} must be odd",
+                self.kernel
+            )));
+        }
+        if self.update_every == 0 {
+            return Err(ConfigError::rule(EVERY_AT_LEAST_ONE));
+        }
+        Ok(())
+    }
+}
 
 /// Erodes `occupied` by a cube of side `kernel` (separable running-window minimum).
 pub fn interior_mask(geom: &GridGeometry, occ: &[f32], cfg: &IvpConfig, out: &mut Vec<bool>) {

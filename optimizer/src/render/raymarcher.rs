@@ -11,9 +11,9 @@
 //! points whose stencil lies in a block of (near) zero density. Both are exact for the
 //! rendered model up to those thresholds, and forward and backward agree on them.
 
+use super::ray_sampler::RayPoints;
 use crate::field::BlockGrid;
 use crate::grid::GridGeometry;
-use crate::ray_sampler::RayPoints;
 
 /// What a march reads.
 #[derive(Clone, Copy)]

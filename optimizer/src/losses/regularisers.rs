@@ -13,9 +13,59 @@
 //! Outside the live set the occupancy is below the renderer's skip threshold, so the terms
 //! are (to that threshold) constant there and are neither evaluated nor differentiated.
 
+use crate::error::ConfigError;
 use crate::grid::GridGeometry;
 use crate::live::LiveSet;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Grid regularisers on the density.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RegulariserConfig {
+    /// Laplacian smoothness weight at the start, decaying linearly to 0 at the end (0.05).
+    pub laplacian: f32,
+    /// Total-variation weight at the start, decaying linearly to 0 at the end (0.01).
+    pub tv: f32,
+    /// Sparsity (mean occupancy) outside the interior, ramped in from `ramp_from` (0.01).
+    pub sparsity: f32,
+    /// Binarisation `o(1 − o)` outside the interior, ramped in from `ramp_from` (0.02).
+    pub binarisation: f32,
+    /// Share of the iterations after which sparsity and binarisation ramp in (0.4) …
+    pub ramp_from: f32,
+    /// … reaching full weight this share later (0.2).
+    pub ramp_length: f32,
+    /// Smoothing of |x| in the TV terms, `sqrt(x² + eps²)` (1e-3).
+    pub tv_eps: f32,
+}
+
+impl Default for RegulariserConfig {
+    fn default() -> Self {
+        RegulariserConfig {
+            laplacian: 0.05,
+            tv: 0.01,
+            sparsity: 0.01,
+            binarisation: 0.02,
+            ramp_from: 0.4,
+            ramp_length: 0.2,
+            tv_eps: 1e-3,
+        }
+    }
+}
+
+impl RegulariserConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::finite(&[
+            ("regularisers.laplacian", self.laplacian),
+            ("regularisers.tv", self.tv),
+            ("regularisers.sparsity", self.sparsity),
+            ("regularisers.binarisation", self.binarisation),
+            ("regularisers.ramp_from", self.ramp_from),
+            ("regularisers.ramp_length", self.ramp_length),
+            ("regularisers.tv_eps", self.tv_eps),
+        ])
+    }
+}
 
 /// Weights of one iteration's grid regularisers.
 #[derive(Debug, Clone, Copy, Default)]

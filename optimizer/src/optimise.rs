@@ -8,20 +8,22 @@
 use crate::adam::Adam;
 use crate::config::DesignConfig;
 use crate::error::DesignError;
-use crate::field::{BlockGrid, DesignField};
-use crate::gradients::{GradBuckets, PointGrad};
+use crate::field::{BlockGrid, DensityParams, DesignField};
 use crate::grid::GridGeometry;
-use crate::ivp::{interior_mask, ivp_loss};
 use crate::live::LiveSet;
-use crate::losses::{pixel_losses, LossTerms, PixelGrad, PixelLossWeights};
-use crate::pac::{pac, PacReport, PacScoring};
-use crate::pwa::ViewTargets;
-use crate::ray_sampler::{design_views, sample_batch, DesignView, RayBatch};
-use crate::raymarcher::{backward, forward, MarchSettings, Pixel, Point, Volume};
-use crate::regularisers::{colour_tv, density_regularisers, RegWeights};
+use crate::losses::{
+    colour_tv, density_regularisers, pixel_losses, LossTerms, PixelGrad, PixelLossWeights,
+    RegWeights,
+};
+use crate::render::{
+    design_views, sample_batch, DesignView, MarchSettings, RayBatch, Volume, VolumeRenderer,
+};
 use crate::schedule::{
     density_params, learning_rate, outside_weight, progress, smoothness_decay, sparsity_ramp,
     stage_plan,
+};
+use crate::stabilisers::{
+    interior_mask, ivp_loss, pac, PacReport, PacScoring, StagePlan, ViewTargets,
 };
 use indicatif::ProgressBar;
 use rand::{RngExt, SeedableRng};
@@ -30,8 +32,6 @@ use rayon::prelude::*;
 use scenes::{Scene, ViewerAngle};
 use serde::{Deserialize, Serialize};
 
-/// Rays per backward chunk: the unit of parallel work and of the deterministic summation.
-const CHUNK_RAYS: usize = 128;
 /// Logits are kept in this range (occupancy saturates long before).
 const LOGIT_BOUND: f32 = 30.0;
 
@@ -124,27 +124,15 @@ impl OptimState {
     }
 }
 
-/// One chunk's forward results: every ray's recorded points (ray `k` ends at `ends[k]`)
-/// and pixel.
-#[derive(Default)]
-struct ChunkRecord {
-    points: Vec<Point>,
-    ends: Vec<u32>,
-    pixels: Vec<Pixel>,
-}
-
 /// Buffers reused by every iteration.
 #[derive(Default)]
 struct Workspace {
-    records: Vec<ChunkRecord>,
     occ: Vec<f32>,
     dens: Vec<f32>,
     blocks: BlockGrid,
     batch: RayBatch,
-    pixels: Vec<Pixel>,
+    renderer: VolumeRenderer,
     pgrads: Vec<PixelGrad>,
-    chunks: Vec<(usize, usize, usize)>,
-    buckets: GradBuckets,
     grad: Vec<f32>,
     grad_occ: Vec<f32>,
     grad_colour: Vec<Vec<[f32; 3]>>,
@@ -172,7 +160,7 @@ where
     let len = geom.len();
     let fields = state.field.colours.len();
     let mut ws = Workspace {
-        buckets: GradBuckets::new(geom.n),
+        renderer: VolumeRenderer::new(geom.n),
         grad: vec![0.0; len],
         grad_occ: vec![0.0; len],
         grad_colour: vec![vec![[0.0; 3]; len]; fields],
@@ -185,37 +173,17 @@ where
         // Loss values are summed on logged iterations only (the gradients need no sums).
         let logged = it.is_multiple_of(cfg.output.log_every) || it + 1 == cfg.iters;
         let terms = iteration(problem, state, &mut ws, it, &settings, logged);
-        let p = density_params(cfg, it);
-        let plan = stage_plan(cfg, it);
+        let stage = stage_plan(cfg, it).stage;
         if logged {
-            let a = problem.angle(it);
-            state.log.push(LogEntry {
-                iter: it,
-                stage: plan.stage.name().into(),
-                total: terms.total(),
-                terms,
-                lr: learning_rate(cfg, it),
-                t1: p.t1,
-                t2: p.t2,
-                b: p.b,
-                elevation_deg: a.elevation_deg,
-                azimuth_deg: a.azimuth_deg,
-            });
+            state.log.push(log_entry(problem, it, terms));
         }
-        if cfg.pac.enabled
-            && progress(it, cfg.iters) >= cfg.pac.start
-            && (it + 1).is_multiple_of(cfg.pac.every)
-        {
-            let p = density_params(cfg, it + 1);
-            state.field.evaluate(p, &mut ws.occ, &mut ws.dens);
-            let threshold = cfg.pac.min_threshold.max(cfg.pac.t2_factor * p.t2);
-            let report = run_pac(problem, &mut state.field, &ws.dens, threshold, &ws.dens, it);
-            state.pac.push(report);
+        if pac_due(cfg, it) {
+            scheduled_pac(problem, state, &mut ws, it);
         }
         state.next_iter = it + 1;
         bar.set_position(state.next_iter as u64);
         if logged {
-            bar.set_message(format!("{} loss {:.4}", plan.stage.name(), terms.total()));
+            bar.set_message(format!("{} loss {:.4}", stage.name(), terms.total()));
         }
         let done_here = state.next_iter - first;
         let stop = cfg.output.stop_after > 0
@@ -232,6 +200,42 @@ where
         }
     }
     Ok(true)
+}
+
+/// The loss log's line for iteration `it`.
+fn log_entry(problem: &Problem, it: usize, terms: LossTerms) -> LogEntry {
+    let cfg = problem.cfg;
+    let p = density_params(cfg, it);
+    let a = problem.angle(it);
+    LogEntry {
+        iter: it,
+        stage: stage_plan(cfg, it).stage.name().into(),
+        total: terms.total(),
+        terms,
+        lr: learning_rate(cfg, it),
+        t1: p.t1,
+        t2: p.t2,
+        b: p.b,
+        elevation_deg: a.elevation_deg,
+        azimuth_deg: a.azimuth_deg,
+    }
+}
+
+/// Whether PAC prunes after iteration `it`: every `pac.every` iterations from `pac.start`.
+fn pac_due(cfg: &DesignConfig, it: usize) -> bool {
+    cfg.pac.enabled
+        && progress(it, cfg.iters) >= cfg.pac.start
+        && (it + 1).is_multiple_of(cfg.pac.every)
+}
+
+/// PAC during the run, on the density the next iteration would see.
+fn scheduled_pac(problem: &Problem, state: &mut OptimState, ws: &mut Workspace, it: usize) {
+    let cfg = problem.cfg;
+    let p = density_params(cfg, it + 1);
+    state.field.evaluate(p, &mut ws.occ, &mut ws.dens);
+    let threshold = cfg.pac.min_threshold.max(cfg.pac.t2_factor * p.t2);
+    let report = run_pac(problem, &mut state.field, &ws.dens, threshold, &ws.dens, it);
+    state.pac.push(report);
 }
 
 /// PAC on `value > threshold`, scored at the centre angle at PAC's resolution.
@@ -262,6 +266,8 @@ pub fn run_pac(
     )
 }
 
+/// One iteration: evaluate the field, render a batch and back-propagate its pixel losses,
+/// then step the parameters SCD's stage lets move.
 fn iteration(
     problem: &Problem,
     state: &mut OptimState,
@@ -271,15 +277,40 @@ fn iteration(
     logged: bool,
 ) -> LossTerms {
     let cfg = problem.cfg;
-    let geom = problem.geom;
     let p = density_params(cfg, it);
     let plan = stage_plan(cfg, it);
     let lr = learning_rate(cfg, it);
-    let field = &mut state.field;
+    evaluate_field(problem, &state.field, ws, p);
+    let mut terms = render_and_backpropagate(problem, &state.field, ws, it, settings, &plan);
+    if plan.move_density {
+        density_step(problem, state, ws, it, p, lr, logged, &mut terms);
+    }
+    if plan.move_colour {
+        colour_step(problem, state, ws, lr, &plan, logged, &mut terms);
+    }
+    terms
+}
+
+/// Occupancy and density at this iteration's mapping, the skipping blocks and the live set.
+fn evaluate_field(problem: &Problem, field: &DesignField, ws: &mut Workspace, p: DensityParams) {
+    let (cfg, geom) = (problem.cfg, problem.geom);
     field.evaluate(p, &mut ws.occ, &mut ws.dens);
     ws.blocks.build(&geom, &ws.dens, cfg.render.block_size);
     ws.live.build(geom.n, &ws.blocks, cfg.render.skip_density);
+}
 
+/// Samples this iteration's angle and rays, renders them, evaluates the pixel losses and
+/// sums their gradients into `ws.grad` (density) and `ws.grad_colour`.
+fn render_and_backpropagate(
+    problem: &Problem,
+    field: &DesignField,
+    ws: &mut Workspace,
+    it: usize,
+    settings: &MarchSettings,
+    plan: &StagePlan,
+) -> LossTerms {
+    let cfg = problem.cfg;
+    let geom = problem.geom;
     let angle = problem.angle(it);
     let views = design_views(problem.scene, &angle, problem.width, problem.height);
     sample_batch(
@@ -299,40 +330,8 @@ fn iteration(
         colour: need_colour.then(|| field.colour_for_view(v)),
         blocks: &ws.blocks,
     });
-
-    // Forward, in fixed chunks of rays, recording each ray's points for the backward pass.
     let batch = &ws.batch;
-    ws.chunks.clear();
-    for v in 0..2 {
-        let (s, e) = batch.ranges[v];
-        let mut a = s;
-        while a < e {
-            let b = (a + CHUNK_RAYS).min(e);
-            ws.chunks.push((v, a, b));
-            a = b;
-        }
-    }
-    let nchunks = ws.chunks.len();
-    if ws.records.len() < nchunks {
-        ws.records.resize_with(nchunks, ChunkRecord::default);
-    }
-    ws.records[..nchunks]
-        .par_iter_mut()
-        .zip(ws.chunks.par_iter())
-        .for_each(|(rec, &(v, s, e))| {
-            rec.points.clear();
-            rec.ends.clear();
-            rec.pixels.clear();
-            for r in s..e {
-                let px = forward(&vols[v], &batch.points[r], settings, Some(&mut rec.points));
-                rec.pixels.push(px);
-                rec.ends.push(rec.points.len() as u32);
-            }
-        });
-    ws.pixels.clear();
-    for rec in &ws.records[..nchunks] {
-        ws.pixels.extend_from_slice(&rec.pixels);
-    }
+    let pixels = ws.renderer.forward(&vols, batch, settings);
 
     // Pixel losses per view.
     let mut terms = LossTerms::default();
@@ -347,7 +346,7 @@ fn iteration(
         pixel_losses(
             &problem.targets[v],
             &batch.pixel[s..e],
-            &ws.pixels[s..e],
+            &pixels[s..e],
             &cfg.shape_loss,
             &cfg.colour_loss,
             w,
@@ -356,40 +355,8 @@ fn iteration(
         );
     }
 
-    // Backward into per-chunk, per-slab buckets; then the deterministic scatter.
-    ws.buckets.prepare(nchunks);
-    let slab_z = ws.buckets.slab_z();
     let n = geom.n;
-    let dual = field.colours.len() > 1;
-    let pgrads = &ws.pgrads;
-    ws.buckets.chunks[..nchunks]
-        .par_iter_mut()
-        .zip(ws.records[..nchunks].par_iter())
-        .zip(ws.chunks.par_iter())
-        .for_each(|((bucket, rec), &(v, s, e))| {
-            let field_id = if dual { v as u8 } else { 0 };
-            let mut start = 0usize;
-            for (k, r) in (s..e).enumerate() {
-                let end = rec.ends[k] as usize;
-                let g = pgrads[r];
-                if g.alpha != 0.0 || g.colour != [0.0; 3] {
-                    backward(&rec.points[start..end], g.alpha, g.colour, |pos, gd, gc| {
-                        GradBuckets::file(
-                            slab_z,
-                            n,
-                            bucket,
-                            PointGrad {
-                                pos,
-                                density: gd,
-                                colour: gc,
-                                field: field_id,
-                            },
-                        )
-                    });
-                }
-                start = end;
-            }
-        });
+    ws.renderer.backward(n, &ws.pgrads, field.colours.len() > 1);
     // Points lie in live blocks only, so only live runs need clearing.
     let live = &ws.live;
     clear_live(&mut ws.grad, n, live);
@@ -398,110 +365,134 @@ fn iteration(
             clear_live(f, n, live);
         }
     }
-    ws.buckets.scatter(
-        &geom,
-        nchunks,
-        &mut ws.grad,
-        &mut ws.grad_colour,
-        plan.move_colour,
-    );
+    ws.renderer
+        .scatter(&geom, &mut ws.grad, &mut ws.grad_colour, plan.move_colour);
+    terms
+}
 
-    if plan.move_density {
-        clear_live(&mut ws.grad_occ, n, live);
-        if cfg.ivp.enabled
-            && (it.is_multiple_of(cfg.ivp.update_every) || ws.interior.len() != geom.len())
-        {
-            interior_mask(&geom, &ws.occ, &cfg.ivp, &mut ws.interior);
-            ws.interior_count = ws.interior.iter().filter(|&&b| b).count();
+/// The density's step: grid regularisers and IVP on the occupancy, the chain rule to the
+/// logits, and Adam on the live, unfrozen logits.
+#[allow(clippy::too_many_arguments)]
+fn density_step(
+    problem: &Problem,
+    state: &mut OptimState,
+    ws: &mut Workspace,
+    it: usize,
+    p: DensityParams,
+    lr: f32,
+    logged: bool,
+    terms: &mut LossTerms,
+) {
+    let cfg = problem.cfg;
+    let geom = problem.geom;
+    let n = geom.n;
+    let live = &ws.live;
+    clear_live(&mut ws.grad_occ, n, live);
+    if cfg.ivp.enabled
+        && (it.is_multiple_of(cfg.ivp.update_every) || ws.interior.len() != geom.len())
+    {
+        interior_mask(&geom, &ws.occ, &cfg.ivp, &mut ws.interior);
+        ws.interior_count = ws.interior.iter().filter(|&&b| b).count();
+    }
+    let interior: &[bool] = if cfg.ivp.enabled { &ws.interior } else { &[] };
+    let r = &cfg.regularisers;
+    let decay = smoothness_decay(cfg, it);
+    let ramp = sparsity_ramp(cfg, it);
+    let rw = RegWeights {
+        laplacian: r.laplacian * decay,
+        tv: r.tv * decay,
+        sparsity: r.sparsity * ramp,
+        binarisation: r.binarisation * ramp,
+        tv_eps: r.tv_eps,
+    };
+    let rv = density_regularisers(
+        &geom,
+        &ws.occ,
+        interior,
+        rw,
+        live,
+        &mut ws.residual,
+        &mut ws.grad_occ,
+        logged,
+    );
+    terms.laplacian = rv.laplacian;
+    terms.tv = rv.tv;
+    terms.sparsity = rv.sparsity;
+    terms.binarisation = rv.binarisation;
+    if cfg.ivp.enabled {
+        terms.ivp = ivp_loss(
+            n,
+            &ws.occ,
+            &ws.interior,
+            ws.interior_count,
+            &cfg.ivp,
+            live,
+            &mut ws.grad_occ,
+        );
+    }
+    // Chain rule to the logits: ρ = clip(o·t2), o = sigmoid(t1·l − b).
+    let (t1, t2) = (p.t1, p.t2);
+    let occ = &ws.occ;
+    let grad_occ = &ws.grad_occ;
+    ws.grad.par_chunks_mut(n).enumerate().for_each(|(row, g)| {
+        for &(x0, x1) in live.runs(row % n, row / n) {
+            for x in x0 as usize..x1 as usize {
+                let i = row * n + x;
+                let o = occ[i];
+                let through_density = if o * t2 < 1.0 { g[x] * t2 } else { 0.0 };
+                g[x] = (through_density + grad_occ[i]) * t1 * o * (1.0 - o);
+            }
         }
-        let interior: &[bool] = if cfg.ivp.enabled { &ws.interior } else { &[] };
-        let r = &cfg.regularisers;
-        let decay = smoothness_decay(cfg, it);
-        let ramp = sparsity_ramp(cfg, it);
-        let rw = RegWeights {
-            laplacian: r.laplacian * decay,
-            tv: r.tv * decay,
-            sparsity: r.sparsity * ramp,
-            binarisation: r.binarisation * ramp,
-            tv_eps: r.tv_eps,
-        };
-        let rv = density_regularisers(
+    });
+    state.adam_logits.step_live(
+        &cfg.adam,
+        lr,
+        &mut state.field.logits,
+        &ws.grad,
+        1,
+        live,
+        Some(&ws.frozen),
+        (-LOGIT_BOUND, LOGIT_BOUND),
+    );
+}
+
+/// The colours' step: colour TV, then Adam on the live voxels of every colour field.
+fn colour_step(
+    problem: &Problem,
+    state: &mut OptimState,
+    ws: &mut Workspace,
+    lr: f32,
+    plan: &StagePlan,
+    logged: bool,
+    terms: &mut LossTerms,
+) {
+    let cfg = problem.cfg;
+    let geom = problem.geom;
+    let live = &ws.live;
+    let lr_c = lr * cfg.adam.colour_lr_factor * plan.colour_lr_factor;
+    for (f, colour) in state.field.colours.iter_mut().enumerate() {
+        terms.colour_tv += colour_tv(
             &geom,
             &ws.occ,
-            interior,
-            rw,
+            cfg.mesh.iso,
+            colour,
+            cfg.colour_loss.tv * plan.colour_weight,
+            cfg.regularisers.tv_eps,
             live,
-            &mut ws.residual,
-            &mut ws.grad_occ,
+            &mut ws.grad_colour[f],
             logged,
         );
-        terms.laplacian = rv.laplacian;
-        terms.tv = rv.tv;
-        terms.sparsity = rv.sparsity;
-        terms.binarisation = rv.binarisation;
-        if cfg.ivp.enabled {
-            terms.ivp = ivp_loss(
-                n,
-                &ws.occ,
-                &ws.interior,
-                ws.interior_count,
-                &cfg.ivp,
-                live,
-                &mut ws.grad_occ,
-            );
-        }
-        // Chain rule to the logits: ρ = clip(o·t2), o = sigmoid(t1·l − b).
-        let (t1, t2) = (p.t1, p.t2);
-        let occ = &ws.occ;
-        let grad_occ = &ws.grad_occ;
-        ws.grad.par_chunks_mut(n).enumerate().for_each(|(row, g)| {
-            for &(x0, x1) in live.runs(row % n, row / n) {
-                for x in x0 as usize..x1 as usize {
-                    let i = row * n + x;
-                    let o = occ[i];
-                    let through_density = if o * t2 < 1.0 { g[x] * t2 } else { 0.0 };
-                    g[x] = (through_density + grad_occ[i]) * t1 * o * (1.0 - o);
-                }
-            }
-        });
-        state.adam_logits.step_live(
+        state.adam_colours[f].step_live(
             &cfg.adam,
-            lr,
-            &mut field.logits,
-            &ws.grad,
-            1,
+            lr_c,
+            colour.as_flattened_mut(),
+            ws.grad_colour[f].as_flattened(),
+            3,
             live,
-            Some(&ws.frozen),
-            (-LOGIT_BOUND, LOGIT_BOUND),
+            None,
+            (0.0, 1.0),
         );
     }
-    if plan.move_colour {
-        let lr_c = lr * cfg.adam.colour_lr_factor * plan.colour_lr_factor;
-        for (f, colour) in field.colours.iter_mut().enumerate() {
-            terms.colour_tv += colour_tv(
-                &geom,
-                &ws.occ,
-                cfg.mesh.iso,
-                colour,
-                cfg.colour_loss.tv * plan.colour_weight,
-                cfg.regularisers.tv_eps,
-                live,
-                &mut ws.grad_colour[f],
-                logged,
-            );
-            state.adam_colours[f].step_live(
-                &cfg.adam,
-                lr_c,
-                colour.as_flattened_mut(),
-                ws.grad_colour[f].as_flattened(),
-                3,
-                live,
-                None,
-                (0.0, 1.0),
-            );
-        }
-    }
-    terms
 }
 
 /// Zeroes the live runs of a per-voxel array.

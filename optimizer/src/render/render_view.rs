@@ -1,8 +1,8 @@
 //! Full-image renders with the design renderer (previews, design-time metrics, PAC scores):
 //! every pixel centre, no jitter, rows in parallel.
 
-use crate::ray_sampler::{full_image, DesignView};
-use crate::raymarcher::{forward, MarchSettings, Pixel, Volume};
+use super::ray_sampler::{full_image, DesignView};
+use super::raymarcher::{forward, MarchSettings, Pixel, Volume};
 use rayon::prelude::*;
 
 /// Renders one view: `width × height` pixels, row-major, row 0 at the top.

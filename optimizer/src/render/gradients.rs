@@ -6,8 +6,8 @@
 //! of the gradient arrays. Every voxel thus receives its contributions in the same order
 //! whatever the number of threads, so results are bit-identical for any `--threads`.
 
+use super::raymarcher::stencil;
 use crate::grid::GridGeometry;
-use crate::raymarcher::stencil;
 use rayon::prelude::*;
 
 /// Number of z-slabs the scatter runs over (fixed, so the summation order never changes).

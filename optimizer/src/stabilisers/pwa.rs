@@ -7,9 +7,38 @@
 //! weight = edge emphasis `1 + edge_gain·exp(−d_edge / edge_scale)` × far weight, with
 //! `d_edge` the distance to the mask's boundary (on either side).
 
-use crate::config::{PwaConfig, ShapeLossConfig};
 use crate::distance::distance_to;
+use crate::error::ConfigError;
+use crate::losses::ShapeLossConfig;
 use crate::targets::Target;
+use serde::{Deserialize, Serialize};
+
+/// PWA: progressive (distance-)weighted shape loss.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PwaConfig {
+    pub enabled: bool,
+    /// Far weight `1 + (w_max − 1)(d / d_max)^q` (w_max 3, q 1.5), `d` the distance in
+    /// pixels to the target mask, `d_max` its largest value in the image. Off: weight 1.
+    pub w_max: f32,
+    pub q: f32,
+}
+
+impl Default for PwaConfig {
+    fn default() -> Self {
+        PwaConfig {
+            enabled: true,
+            w_max: 3.0,
+            q: 1.5,
+        }
+    }
+}
+
+impl PwaConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::finite(&[("pwa.w_max", self.w_max), ("pwa.q", self.q)])
+    }
+}
 
 /// Everything the pixel losses need about one view's target.
 #[derive(Debug, Clone)]

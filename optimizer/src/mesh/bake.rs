@@ -4,7 +4,7 @@
 //! come from the outer solid voxels.
 
 use crate::grid::GridGeometry;
-use crate::raymarcher::stencil;
+use crate::render::stencil;
 use glam::Vec3;
 use rayon::prelude::*;
 use scenes::TriangleMesh;

@@ -1,6 +1,6 @@
 //! Preview images: the optimizer's render (over white) beside the target, as PNG.
 
-use crate::raymarcher::Pixel;
+use crate::render::Pixel;
 use crate::targets::Target;
 use image::{Rgb, RgbImage};
 use std::path::Path;

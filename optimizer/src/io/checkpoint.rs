@@ -7,8 +7,8 @@ use crate::adam::Adam;
 use crate::config::DesignConfig;
 use crate::error::DesignError;
 use crate::field::DesignField;
-use crate::optimize::{LogEntry, OptimState};
-use crate::pac::PacReport;
+use crate::optimise::{LogEntry, OptimState};
+use crate::stabilisers::PacReport;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -44,7 +44,7 @@ fn push(out: &mut Vec<u8>, data: &[f32]) {
 }
 
 pub fn save(path: &Path, header: &CheckpointHeader, state: &OptimState) -> Result<(), DesignError> {
-    let json = serde_json::to_vec(header).map_err(|e| DesignError::Config(e.to_string()))?;
+    let json = serde_json::to_vec(header).map_err(DesignError::Json)?;
     let mut body = Vec::new();
     push(&mut body, &state.field.logits);
     for c in &state.field.colours {

@@ -1,0 +1,129 @@
+//! `design.json`: what a design run did, with what, and how well (the effective
+//! configuration, inputs and their hashes, timings, loss log, PAC reports, design-time
+//! metrics, mesh figures, the grid files' layout, warnings).
+
+use crate::config::DesignConfig;
+use crate::grid::GridGeometry;
+use crate::mesh::{DecimateReport, MeshStats};
+use crate::optimise::OptimState;
+use crate::targets::Target;
+use scenes::Scene;
+use serde::Serialize;
+use std::path::Path;
+
+/// Seconds spent in each step of a design.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct Timings {
+    pub targets: f64,
+    pub optimize: f64,
+    pub mesh: f64,
+    pub total: f64,
+}
+
+/// Everything `design.json` reports.
+pub struct DesignRecord<'a> {
+    /// The effective configuration.
+    pub cfg: &'a DesignConfig,
+    /// The scene, with the design projection applied.
+    pub scene: &'a Scene,
+    pub front: &'a Path,
+    pub mirror: &'a Path,
+    pub front_sha: &'a str,
+    pub mirror_sha: &'a str,
+    pub render_size: (u32, u32),
+    pub timings: Timings,
+    pub peak_rss_bytes: u64,
+    /// The optimiser's final state (none for the visual hull).
+    pub state: Option<&'a OptimState>,
+    pub targets: [&'a Target; 2],
+    /// Design-time (IoU, colour error) of the printed solid and of the soft density.
+    pub metrics: [(f32, f32); 2],
+    pub soft_metrics: [(f32, f32); 2],
+    pub stats: &'a MeshStats,
+    pub filled_cavities: usize,
+    pub decimation: Option<DecimateReport>,
+    pub geom: &'a GridGeometry,
+    pub warnings: &'a [String],
+}
+
+/// The JSON document written to `design.json`.
+pub fn design_json(r: &DesignRecord) -> serde_json::Value {
+    let (cfg, scene, stats, geom) = (r.cfg, r.scene, r.stats, r.geom);
+    let (metrics, soft_metrics, targets) = (&r.metrics, &r.soft_metrics, &r.targets);
+    let (w, h) = r.render_size;
+    let (log, pac) = match r.state {
+        Some(s) => (
+            serde_json::to_value(&s.log).unwrap(),
+            serde_json::to_value(&s.pac).unwrap(),
+        ),
+        None => (serde_json::json!([]), serde_json::json!([])),
+    };
+    let view_json = |v: usize| {
+        serde_json::json!({
+            "iou": metrics[v].0,
+            "color_error": metrics[v].1,
+            "foreground_fraction": targets[v].foreground_fraction,
+            "foreground_from": targets[v].foreground_from,
+            "source_size": [targets[v].source_size.0, targets[v].source_size.1],
+        })
+    };
+    let centre_angle = scenes::angles::centre_angle(&scene.viewer);
+    serde_json::json!({
+        "method": cfg.method.name(),
+        "seed": cfg.seed,
+        "grid": cfg.grid,
+        "iters": cfg.iters,
+        "projection": scene.viewer.projection.to_string(),
+        "scene": scene.source.as_ref().map(|p| p.display().to_string()),
+        "scene_name": scene.display_name(),
+        "render_size": [w, h],
+        "inputs": {
+            "front": {"path": r.front.display().to_string(), "sha256": r.front_sha},
+            "mirror": {"path": r.mirror.display().to_string(), "sha256": r.mirror_sha},
+        },
+        "config": cfg,
+        "timings_s": r.timings,
+        "peak_rss_bytes": r.peak_rss_bytes,
+        "threads": rayon::current_num_threads(),
+        "loss_log": log,
+        "pac": pac,
+        "design_metrics": {
+            "angle": centre_angle,
+            "rendered": "the solid occupancy > mesh.iso, opaque, with the exported colours",
+            "direct": view_json(0),
+            "mirror": view_json(1),
+            "soft_density": {
+                "direct": {"iou": soft_metrics[0].0, "color_error": soft_metrics[0].1},
+                "mirror": {"iou": soft_metrics[1].0, "color_error": soft_metrics[1].1},
+            },
+        },
+        "mesh": {
+            "vertices": stats.vertices,
+            "triangles": stats.triangles,
+            "components": stats.components,
+            "watertight": stats.watertight,
+            "oriented": stats.oriented,
+            "volume_cm3": stats.volume_cm3,
+            "filled_cavity_voxels": r.filled_cavities,
+            "decimation": r.decimation.as_ref().map(|d| serde_json::json!({
+                "keep": cfg.mesh.decimate,
+                "triangles_before": d.triangles_before,
+                "triangles_after": d.triangles_after,
+                "max_deviation_m": d.error,
+            })),
+        },
+        "grid_files": {
+            "density.npy": "occupancy sigmoid(t1·logit − b) in [0, 1] at voxel centres, shape (N, N, N) indexed [z][y][x]; the mesh is its iso-surface at mesh.iso",
+            "color.npy": "sRGB colour in [0, 1] (the printed field), shape (N, N, N, 3) indexed [z][y][x][channel]",
+            "origin_m": geom.min.to_array(),
+            "voxel_m": geom.voxel,
+        },
+        "stabilisers": {
+            "pac": cfg.pac.enabled,
+            "pwa": cfg.pwa.enabled,
+            "ivp": cfg.ivp.enabled,
+            "scd": cfg.scd.enabled,
+        },
+        "warnings": r.warnings,
+    })
+}

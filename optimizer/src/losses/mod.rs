@@ -1,0 +1,11 @@
+//! What the optimiser minimises: the [`pixel`] losses of a rendered batch against the
+//! targets (shape and colour, with their gradients), and the grid [`regularisers`] on the
+//! density and colour fields; each with its configuration.
+
+mod config;
+mod pixel;
+mod regularisers;
+
+pub use config::{ColourLossConfig, ShapeLossConfig};
+pub use pixel::{pixel_losses, LossTerms, PixelGrad, PixelLossWeights};
+pub use regularisers::{colour_tv, density_regularisers, RegValues, RegWeights, RegulariserConfig};

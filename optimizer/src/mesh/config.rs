@@ -1,0 +1,68 @@
+//! The mesh stage's parameters, from iso level to decimation.
+
+use crate::error::ConfigError;
+use serde::{Deserialize, Serialize};
+
+/// From the final grid to the printed mesh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MeshConfig {
+    /// Iso level on the occupancy `sigmoid(t1·logit − b)` (0.5).
+    pub iso: f32,
+    /// Taubin smoothing passes (each a λ and a μ step; 15), λ 0.5, μ −0.53.
+    pub taubin_iterations: usize,
+    pub taubin_lambda: f32,
+    pub taubin_mu: f32,
+    /// Colours are sampled this many voxels inside along the normal (0.75), so thin-surface
+    /// colours come from the outer solid voxels.
+    pub colour_inset: f32,
+    /// Share of the triangles to keep by decimation, in (0, 1] (1: no decimation).
+    pub decimate: f32,
+    /// Largest surface deviation decimation may cause, in voxels (0.5).
+    pub decimate_max_error: f32,
+    /// Weight of a full-scale sRGB colour change against one voxel of deviation (1), so
+    /// colour edges survive decimation.
+    pub decimate_colour_weight: f32,
+}
+
+impl Default for MeshConfig {
+    fn default() -> Self {
+        MeshConfig {
+            iso: 0.5,
+            taubin_iterations: 15,
+            taubin_lambda: 0.5,
+            taubin_mu: -0.53,
+            colour_inset: 0.75,
+            decimate: 1.0,
+            decimate_max_error: 0.5,
+            decimate_colour_weight: 1.0,
+        }
+    }
+}
+
+impl MeshConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::finite(&[
+            ("mesh.iso", self.iso),
+            ("mesh.taubin_lambda", self.taubin_lambda),
+            ("mesh.taubin_mu", self.taubin_mu),
+            ("mesh.colour_inset", self.colour_inset),
+            ("mesh.decimate", self.decimate),
+            ("mesh.decimate_max_error", self.decimate_max_error),
+            ("mesh.decimate_colour_weight", self.decimate_colour_weight),
+        ])?;
+        ConfigError::unit("mesh.iso", self.iso)?;
+        if !(self.decimate > 0.0 && self.decimate <= 1.0) {
+            return Err(ConfigError::rule(format!(
+                "mesh.decimate: {} must lie in (0, 1] (the share of triangles to keep)",
+                self.decimate
+            )));
+        }
+        if self.decimate_max_error < 0.0 || self.decimate_colour_weight < 0.0 {
+            return Err(ConfigError::rule(
+                "mesh.decimate_max_error and mesh.decimate_colour_weight must not be negative",
+            ));
+        }
+        Ok(())
+    }
+}

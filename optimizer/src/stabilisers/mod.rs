@@ -1,0 +1,13 @@
+//! The four stabilisers of AutoMIA (DESIGN.md §8), one file each with its configuration:
+//! [`pac`] prunes components by their scores, [`pwa`] weights the shape loss by the distance
+//! to the target, [`ivp`] preserves the interior volume, [`scd`] stages shape and colour.
+
+mod ivp;
+mod pac;
+mod pwa;
+mod scd;
+
+pub use ivp::{interior_mask, ivp_loss, IvpConfig};
+pub use pac::{component_score, drop_small_solids, pac, PacConfig, PacReport, PacScoring};
+pub use pwa::{far_weights, PwaConfig, ViewTargets};
+pub use scd::{ScdConfig, ScdMode, Stage, StagePlan};
