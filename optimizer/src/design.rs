@@ -1,6 +1,6 @@
 //! `run_design`: everything `mia design` does, as named steps — prepare the targets,
 //! initialise (or resume) the field, optimise (or build the visual hull), the final PAC and
-//! colours, extract the mesh, the design-time metrics, write the outputs.
+//! colours, the printed mesh, the design-time metrics, write the outputs.
 
 use crate::baselines::{projection_colours, visual_hull};
 use crate::config::{DesignConfig, Method};
@@ -9,17 +9,14 @@ use crate::field::{BlockGrid, DesignField};
 use crate::grid::GridGeometry;
 use crate::io::checkpoint::{self, CheckpointHeader};
 use crate::io::{design_json, write_design_json, write_outputs, DesignRecord, Timings};
-use crate::mesh::{
-    bake_colours, decimate, extract_surface, fill_cavities, mesh_stats, taubin, DecimateReport,
-    DecimateSettings, MeshStats,
-};
+use crate::mesh::{printed_mesh, MeshStats};
 use crate::optimise::{optimise, run_pac, OptimState, Problem};
 use crate::render::{mask_metrics, render_view, DesignView, Pixel, Volume};
 use crate::schedule::final_params;
 use crate::stabilisers::{drop_small_solids, ViewTargets};
 use crate::targets::{load_target_with, pair_warnings, Target};
 use indicatif::{ProgressBar, ProgressStyle};
-use scenes::{Scene, TriangleMesh};
+use scenes::Scene;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -174,7 +171,14 @@ pub fn run_design_resumable(
     let time_optimize = prior_optimize + t_opt.elapsed().as_secs_f64();
 
     let t_mesh = Instant::now();
-    let mesh = extract_mesh(&problem.geom, &mut occupancy, &colour, &cfg, &mut warnings)?;
+    let mesh = printed_mesh(
+        &problem.geom,
+        &mut occupancy,
+        &colour,
+        &cfg.mesh,
+        cfg.iters,
+        &mut warnings,
+    )?;
     let time_mesh = t_mesh.elapsed().as_secs_f64();
 
     let m = design_metrics(&problem, &occupancy, &density, &colour, &centre, targets);
@@ -482,80 +486,6 @@ fn final_grids(
         density: dens,
         colour,
     }
-}
-
-/// The printed mesh and what making it did.
-struct DesignMesh {
-    mesh: TriangleMesh,
-    stats: MeshStats,
-    decimation: Option<DecimateReport>,
-    filled_cavities: usize,
-}
-
-/// Fills cavities, extracts the iso-surface, smooths it, bakes the colours and decimates
-/// when asked (keeping the full mesh, with a warning, if decimation breaks the surface).
-fn extract_mesh(
-    geom: &GridGeometry,
-    occupancy: &mut [f32],
-    colour: &[[f32; 3]],
-    cfg: &DesignConfig,
-    warnings: &mut Vec<String>,
-) -> Result<DesignMesh, DesignError> {
-    let filled_cavities = fill_cavities(geom, occupancy, cfg.mesh.iso);
-    let mut mesh = extract_surface(geom, occupancy, cfg.mesh.iso);
-    if mesh.triangles.is_empty() {
-        return Err(DesignError::Mesh(format!(
-            "the design is empty: no voxel's occupancy exceeds the iso level {} after {} iterations",
-            cfg.mesh.iso, cfg.iters
-        )));
-    }
-    taubin(
-        &mut mesh,
-        cfg.mesh.taubin_iterations,
-        cfg.mesh.taubin_lambda,
-        cfg.mesh.taubin_mu,
-    );
-    bake_colours(&mut mesh, geom, occupancy, colour, cfg.mesh.colour_inset);
-    mesh.validate().map_err(DesignError::Mesh)?;
-    let mut stats = mesh_stats(&mesh);
-    let mut decimation = None;
-    if cfg.mesh.decimate < 1.0 {
-        let full = mesh.clone();
-        let report = decimate(
-            &mut mesh,
-            &DecimateSettings {
-                keep: cfg.mesh.decimate,
-                max_error: cfg.mesh.decimate_max_error * geom.voxel,
-                colour_weight: cfg.mesh.decimate_colour_weight * geom.voxel,
-            },
-        );
-        let after = mesh_stats(&mesh);
-        let kept_shape = after.watertight == stats.watertight
-            && after.oriented == stats.oriented
-            && after.components <= stats.components;
-        if kept_shape && mesh.validate().is_ok() {
-            stats = after;
-            decimation = Some(report);
-        } else {
-            warnings.push(format!(
-                "decimation to {} of {} triangles broke the surface (watertight {}, oriented {}, {} components); the full mesh is written",
-                report.triangles_after, report.triangles_before, after.watertight, after.oriented, after.components
-            ));
-            mesh = full;
-        }
-    }
-    if stats.components > 1 {
-        warnings.push(format!(
-            "the mesh has {} connected components",
-            stats.components
-        ));
-    }
-    Ok(DesignMesh {
-        mesh,
-        stats,
-        decimation,
-        filled_cavities,
-    })
 }
 
 /// The design-time renders and (IoU, colour error) per view at the nominal angle.

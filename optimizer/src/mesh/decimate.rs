@@ -139,8 +139,8 @@ pub fn decimate(mesh: &mut TriangleMesh, s: &DecimateSettings) -> DecimateReport
 mod tests {
     use super::*;
     use crate::grid::GridGeometry;
-    use crate::mesh::extract_surface;
-    use crate::mesh::mesh_stats;
+    use crate::mesh::marching::extract_surface;
+    use crate::mesh::mesh_stats::mesh_stats;
     use glam::Vec3;
 
     /// A marched sphere of radius 10 voxels in a 32³ grid, coloured by height.

@@ -122,7 +122,7 @@ pub fn extract_surface(geom: &GridGeometry, value: &[f32], iso: f32) -> Triangle
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::mesh_stats;
+    use crate::mesh::mesh_stats::mesh_stats;
 
     #[test]
     fn sphere_is_closed_outward_and_has_the_right_volume() {

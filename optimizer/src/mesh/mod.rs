@@ -1,7 +1,7 @@
 //! From the final grid to the printed mesh: cavity filling and component labelling
 //! ([`components`]), [`marching`] cubes, Taubin [`smoothing`], the colour [`bake`],
-//! [`decimate`] and the mesh's printability figures ([`mesh_stats`]); [`MeshConfig`] holds
-//! the parameters of every step.
+//! [`decimate`] and the mesh's printability figures ([`mesh_stats`]), joined in one step by
+//! [`printed_mesh`]; [`MeshConfig`] holds the parameters of every step.
 
 mod bake;
 mod components;
@@ -9,14 +9,15 @@ mod config;
 mod decimate;
 mod marching;
 mod mesh_stats;
+mod printed;
 mod smoothing;
 
-pub use bake::bake_colours;
+// What the rest of the crate uses: the mesh step, and the component labelling PAC and the
+// visual hull share.
 pub use components::{
-    fill_cavities, label_components, label_components_with, largest_component, member_neighbours,
+    label_components, label_components_with, largest_component, member_neighbours,
 };
 pub use config::MeshConfig;
-pub use decimate::{decimate, DecimateReport, DecimateSettings};
-pub use marching::extract_surface;
-pub use mesh_stats::{mesh_stats, MeshStats};
-pub use smoothing::taubin;
+pub use decimate::DecimateReport;
+pub use mesh_stats::MeshStats;
+pub use printed::printed_mesh;

@@ -57,7 +57,7 @@ pub fn taubin(m: &mut TriangleMesh, iterations: usize, lambda: f32, mu: f32) {
 mod tests {
     use super::*;
     use crate::grid::GridGeometry;
-    use crate::mesh::extract_surface;
+    use crate::mesh::marching::extract_surface;
 
     #[test]
     fn taubin_smooths_a_voxel_cube_without_shrinking_it_much() {
