@@ -1,6 +1,6 @@
 //! What a design reads and writes besides the targets: the [`checkpoint`] to resume from,
-//! `.npy` grids ([`npy`]), the preview PNGs ([`preview`]), `design.json` ([`design_json`])
-//! and the output folder as a whole ([`outputs`], with [`OutputConfig`]).
+//! `.npy` grids (`npy`), the preview PNGs (`preview`), `design.json` (`design_json`)
+//! and the output folder as a whole (`outputs`, with [`OutputConfig`]).
 
 // A namespace: its `save`, `load`, `read_header` and `FILE_NAME` read best qualified
 // (`checkpoint::load`), and `mia design --resume` and the bench call them so.

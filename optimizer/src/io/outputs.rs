@@ -8,7 +8,7 @@ use crate::error::{ConfigError, DesignError, EVERY_AT_LEAST_ONE};
 use crate::grid::GridGeometry;
 use crate::render::Pixel;
 use crate::targets::Target;
-use scenes::{PlyColours, TriangleMesh};
+use scenes::{PlyColours, TriangleMesh, ViewKind};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -71,11 +71,8 @@ pub fn write_outputs(
         cpath.clone(),
         write_npy(&cpath, &[n, n, n, 3], colour.as_flattened()),
     )?;
-    for (v, name) in ["preview_direct.png", "preview_mirror.png"]
-        .iter()
-        .enumerate()
-    {
-        let p = out_dir.join(name);
+    for (v, kind) in [ViewKind::Direct, ViewKind::Mirror].into_iter().enumerate() {
+        let p = out_dir.join(format!("preview_{}.png", kind.name()));
         io(
             p.clone(),
             write_png(&p, &preview_image(&renders[v], targets[v])),

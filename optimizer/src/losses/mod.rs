@@ -1,5 +1,5 @@
-//! What the optimiser minimises: the [`pixel`] losses of a rendered batch against the
-//! targets (shape and colour, with their gradients), and the grid [`regularisers`] on the
+//! What the optimiser minimises: the `pixel` losses of a rendered batch against the
+//! targets (shape and colour, with their gradients), and the grid `regularisers` on the
 //! density and colour fields; each with its configuration.
 
 mod config;

@@ -1,6 +1,6 @@
 //! From the final grid to the printed mesh: cavity filling and component labelling
-//! ([`components`]), [`marching`] cubes, Taubin [`smoothing`], the colour [`bake`],
-//! [`decimate`] and the mesh's printability figures ([`mesh_stats`]), joined in one step by
+//! (`components`), `marching` cubes, Taubin `smoothing`, the colour `bake`,
+//! `decimate` and the mesh's printability figures (`mesh_stats`), joined in one step by
 //! [`printed_mesh`]; [`MeshConfig`] holds the parameters of every step.
 
 mod bake;

@@ -1,6 +1,6 @@
-//! The differentiable volume renderer, split as PyTorch3D's: [`ray_sampler`] decides which
-//! rays and which points along them, [`raymarcher`] accumulates emission–absorption and
-//! back-propagates it, [`gradients`] sums the per-point gradients into the grid
+//! The differentiable volume renderer, split as PyTorch3D's: `ray_sampler` decides which
+//! rays and which points along them, `raymarcher` accumulates emission–absorption and
+//! back-propagates it, `gradients` sums the per-point gradients into the grid
 //! deterministically, and [`VolumeRenderer`] joins them into the forward/backward pass of one
 //! training batch. [`render_view`] renders whole images (previews, metrics, PAC scores).
 

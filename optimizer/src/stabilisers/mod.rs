@@ -1,6 +1,6 @@
 //! The four stabilisers of AutoMIA (DESIGN.md §8), one file each with its configuration:
-//! [`pac`] prunes components by their scores, [`pwa`] weights the shape loss by the distance
-//! to the target, [`ivp`] preserves the interior volume, [`scd`] stages shape and colour.
+//! `pac` prunes components by their scores, `pwa` weights the shape loss by the distance
+//! to the target, `ivp` preserves the interior volume, `scd` stages shape and colour.
 
 mod ivp;
 mod pac;
