@@ -38,10 +38,12 @@ pub enum TargetError {
 pub enum DesignError {
     #[error(transparent)]
     Target(#[from] TargetError),
+    // Not `#[from]`/`#[source]`: the message already holds the cause, and a source would be
+    // printed a second time by the binary's error chain.
     #[error("configuration: {0}")]
-    Config(#[from] ConfigError),
+    Config(ConfigError),
     #[error("{0}")]
-    Json(#[from] serde_json::Error),
+    Json(serde_json::Error),
     #[error("{path}: {source}")]
     Io {
         path: PathBuf,
@@ -52,6 +54,18 @@ pub enum DesignError {
     Resume { path: PathBuf, message: String },
     #[error("{0}")]
     Mesh(String),
+}
+
+impl From<ConfigError> for DesignError {
+    fn from(e: ConfigError) -> Self {
+        DesignError::Config(e)
+    }
+}
+
+impl From<serde_json::Error> for DesignError {
+    fn from(e: serde_json::Error) -> Self {
+        DesignError::Json(e)
+    }
 }
 
 impl DesignError {
@@ -66,9 +80,10 @@ impl DesignError {
 /// A configuration the design cannot run with; the message names the field.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    /// The TOML does not parse, or names an unknown key.
+    /// The TOML does not parse, or names an unknown key. (No `#[from]`: the message is the
+    /// parser's, and a source would repeat it in an error chain.)
     #[error("{}", .0.to_string().trim_end())]
-    Toml(#[from] toml::de::Error),
+    Toml(toml::de::Error),
     #[error("{field}: non-finite value {value}")]
     NonFinite { field: String, value: f32 },
     #[error("{field}: {value} must lie in [0, 1]")]
@@ -81,6 +96,12 @@ pub enum ConfigError {
 /// One message for the three "every this many iterations" counts, whichever is zero.
 pub(crate) const EVERY_AT_LEAST_ONE: &str =
     "ivp.update_every, pac.every and output.log_every must be at least 1";
+
+impl From<toml::de::Error> for ConfigError {
+    fn from(e: toml::de::Error) -> Self {
+        ConfigError::Toml(e)
+    }
+}
 
 impl ConfigError {
     pub(crate) fn rule(message: impl Into<String>) -> ConfigError {
