@@ -1,12 +1,12 @@
 //! Target images for the optimizer. Loading, segmentation and resampling have one owner,
-//! `formats::target` (re-exported here so `optimizer::targets::*` keeps working); this module
-//! adds what only the design needs: the [`TargetConfig`] wrapper and the pair warnings.
+//! `formats::target`; this module adds what only the design needs: loading with the
+//! [`TargetConfig`] and the pair warnings.
 
 use crate::config::TargetConfig;
 use formats::target::SegmentConfig;
 use std::path::Path;
 
-pub use formats::target::{border_colour, ForegroundRule, Target, TargetError};
+pub use formats::target::{Target, TargetError};
 
 /// The segmentation part of the optimizer's `[targets]` settings.
 pub fn segment_config(cfg: &TargetConfig) -> SegmentConfig {
