@@ -9,13 +9,14 @@ use crate::field::{BlockGrid, DesignField};
 use crate::grid::GridGeometry;
 use crate::io::checkpoint::{self, CheckpointHeader};
 use crate::io::{design_json, write_design_json, write_outputs, DesignRecord, Timings};
-use crate::mesh::{printed_mesh, MeshStats};
+use crate::mesh::{printed_mesh, MeshStats, MeshTargets};
 use crate::optimise::{optimise, run_pac, OptimState, Problem};
 use crate::render::{mask_metrics, render_view, DesignView, Pixel, Volume};
 use crate::schedule::final_params;
 use crate::stabilisers::{drop_small_solids, ViewTargets};
 use crate::targets::{load_target_with, pair_warnings, Target};
 use indicatif::{ProgressBar, ProgressStyle};
+use scenes::angles::centre_angle;
 use scenes::Scene;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
@@ -37,6 +38,9 @@ pub struct DesignSummary {
     /// Design-time IoU and colour error, direct then mirror (at the nominal angle).
     pub iou: [f32; 2],
     pub colour_error: [f32; 2],
+    /// IoU of the printed mesh, direct then mirror, at the nominal angle and the scene's
+    /// image size (what `mia eval` measures on the path-traced mesh there).
+    pub mesh_iou: [f32; 2],
     pub mesh: Option<MeshStats>,
     pub timings: Timings,
     pub peak_rss_bytes: u64,
@@ -149,6 +153,7 @@ pub fn run_design_resumable(
                 iterations_done: st.next_iter,
                 iou: [0.0; 2],
                 colour_error: [0.0; 2],
+                mesh_iou: [0.0; 2],
                 mesh: None,
                 timings: Timings {
                     targets: time_targets,
@@ -171,17 +176,28 @@ pub fn run_design_resumable(
     let time_optimize = prior_optimize + t_opt.elapsed().as_secs_f64();
 
     let t_mesh = Instant::now();
+    let against = MeshTargets {
+        scene: &scene,
+        nominal: centre_angle(&scene.viewer),
+        targets: [&inputs.eval_front, &inputs.eval_mirror],
+    };
     let mesh = printed_mesh(
         &problem.geom,
         &mut occupancy,
         &colour,
         &cfg.mesh,
+        &against,
         cfg.iters,
         &mut warnings,
     )?;
     let time_mesh = t_mesh.elapsed().as_secs_f64();
 
     let m = design_metrics(&problem, &occupancy, &density, &colour, &centre, targets);
+    warnings.extend(fidelity_warnings(
+        [m.metrics[0].0, m.metrics[1].0],
+        mesh.iou,
+        cfg.mesh.fidelity_tolerance,
+    ));
 
     write_outputs(
         out_dir,
@@ -213,9 +229,7 @@ pub fn run_design_resumable(
         targets,
         metrics: m.metrics,
         soft_metrics: m.soft_metrics,
-        stats: &mesh.stats,
-        filled_cavities: mesh.filled_cavities,
-        decimation: mesh.decimation,
+        printed: &mesh,
         geom: &problem.geom,
         warnings: &warnings,
     });
@@ -230,6 +244,7 @@ pub fn run_design_resumable(
         iterations_done: cfg.iters,
         iou: [m.metrics[0].0, m.metrics[1].0],
         colour_error: [m.metrics[0].1, m.metrics[1].1],
+        mesh_iou: mesh.iou,
         mesh: Some(mesh.stats),
         timings,
         peak_rss_bytes: rss,
@@ -246,6 +261,10 @@ struct Inputs {
     mirror: Target,
     score_front: Target,
     score_mirror: Target,
+    /// At the scene's image size: what the printed mesh is measured against, as `mia eval`
+    /// measures the path-traced mesh.
+    eval_front: Target,
+    eval_mirror: Target,
     warnings: Vec<String>,
     front_sha: String,
     mirror_sha: String,
@@ -290,6 +309,9 @@ fn prepare_targets(
     let (sw, sh) = ((w / ds).max(8), (h / ds).max(8));
     let sa = load_target_with(front, sw, sh, &cfg.targets)?;
     let sb = load_target_with(mirror, sw, sh, &cfg.targets)?;
+    let [ew, eh] = scene.viewer.image_size;
+    let ea = load_target_with(front, ew, eh, &cfg.targets)?;
+    let eb = load_target_with(mirror, ew, eh, &cfg.targets)?;
     let warnings = pair_warnings(&ta, &tb, cfg.grid, &cfg.targets);
     let front_sha = sha256_file(front)?;
     let mirror_sha = sha256_file(mirror)?;
@@ -300,10 +322,28 @@ fn prepare_targets(
         mirror: tb,
         score_front: sa,
         score_mirror: sb,
+        eval_front: ea,
+        eval_mirror: eb,
         warnings,
         front_sha,
         mirror_sha,
     })
+}
+
+/// A warning per view whose printed mesh IoU differs from the voxel design's by more than
+/// `tolerance`: the object the path tracer sees is then not the one the optimizer designed.
+fn fidelity_warnings(voxel: [f32; 2], mesh: [f32; 2], tolerance: f32) -> Vec<String> {
+    ["direct", "mirror"]
+        .iter()
+        .enumerate()
+        .filter(|&(v, _)| (mesh[v] - voxel[v]).abs() > tolerance)
+        .map(|(v, name)| {
+            format!(
+                "the printed mesh's {name} IoU {:.3} differs from the voxel design's {:.3} by more than {tolerance} (design_metrics.mesh in design.json)",
+                mesh[v], voxel[v]
+            )
+        })
+        .collect()
 }
 
 /// The initial field: one colour field, or two for `automia-dual`.

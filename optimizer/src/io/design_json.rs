@@ -4,7 +4,7 @@
 
 use crate::config::DesignConfig;
 use crate::grid::GridGeometry;
-use crate::mesh::{DecimateReport, MeshStats};
+use crate::mesh::PrintedMesh;
 use crate::optimise::OptimState;
 use crate::targets::Target;
 use scenes::Scene;
@@ -39,16 +39,15 @@ pub struct DesignRecord<'a> {
     /// Design-time (IoU, colour error) of the printed solid and of the soft density.
     pub metrics: [(f32, f32); 2],
     pub soft_metrics: [(f32, f32); 2],
-    pub stats: &'a MeshStats,
-    pub filled_cavities: usize,
-    pub decimation: Option<DecimateReport>,
+    /// The mesh step's record: extraction level, cavities, decimation, the mesh's IoU.
+    pub printed: &'a PrintedMesh,
     pub geom: &'a GridGeometry,
     pub warnings: &'a [String],
 }
 
 /// The JSON document written to `design.json`.
 pub fn design_json(r: &DesignRecord) -> serde_json::Value {
-    let (cfg, scene, stats, geom) = (r.cfg, r.scene, r.stats, r.geom);
+    let (cfg, scene, stats, geom) = (r.cfg, r.scene, &r.printed.stats, r.geom);
     let (metrics, soft_metrics, targets) = (&r.metrics, &r.soft_metrics, &r.targets);
     let (w, h) = r.render_size;
     let (log, pac) = match r.state {
@@ -68,6 +67,15 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
         })
     };
     let centre_angle = scenes::angles::centre_angle(&scene.viewer);
+    let printed = r.printed;
+    let [ew, eh] = scene.viewer.image_size;
+    let mesh_view = |v: usize| {
+        serde_json::json!({
+            "iou": printed.iou[v],
+            "voxel_iou": metrics[v].0,
+            "gap": printed.iou[v] - metrics[v].0,
+        })
+    };
     serde_json::json!({
         "method": cfg.method.name(),
         "seed": cfg.seed,
@@ -96,6 +104,13 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
                 "direct": {"iou": soft_metrics[0].0, "color_error": soft_metrics[0].1},
                 "mirror": {"iou": soft_metrics[1].0, "color_error": soft_metrics[1].1},
             },
+            "mesh": {
+                "rendered": "the printed mesh's tag masks at pixel centres (scenes::mesh_silhouette: mirror disk and blocked reflections included), at the scene's image size, targets loaded as mia eval loads them",
+                "image_size": [ew, eh],
+                "tolerance": cfg.mesh.fidelity_tolerance,
+                "direct": mesh_view(0),
+                "mirror": mesh_view(1),
+            },
         },
         "mesh": {
             "vertices": stats.vertices,
@@ -104,8 +119,11 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
             "watertight": stats.watertight,
             "oriented": stats.oriented,
             "volume_cm3": stats.volume_cm3,
-            "filled_cavity_voxels": r.filled_cavities,
-            "decimation": r.decimation.as_ref().map(|d| serde_json::json!({
+            "filled_cavity_voxels": printed.filled_cavities,
+            "iso": printed.iso,
+            "iso_trials": printed.iso_trials,
+            "unanchored_voxels_dropped": printed.dropped_voxels,
+            "decimation": printed.decimation.as_ref().map(|d| serde_json::json!({
                 "keep": cfg.mesh.decimate,
                 "triangles_before": d.triangles_before,
                 "triangles_after": d.triangles_after,
@@ -113,7 +131,7 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
             })),
         },
         "grid_files": {
-            "density.npy": "occupancy sigmoid(t1·logit − b) in [0, 1] at voxel centres, shape (N, N, N) indexed [z][y][x]; the mesh is its iso-surface at mesh.iso",
+            "density.npy": "occupancy sigmoid(t1·logit − b) in [0, 1] at voxel centres, shape (N, N, N) indexed [z][y][x]; the mesh is its iso-surface at mesh.iso (the level chosen, see mesh.iso_trials)",
             "color.npy": "sRGB colour in [0, 1] (the printed field), shape (N, N, N, 3) indexed [z][y][x][channel]",
             "origin_m": geom.min.to_array(),
             "voxel_m": geom.voxel,

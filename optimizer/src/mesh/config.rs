@@ -7,8 +7,19 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MeshConfig {
-    /// Iso level on the occupancy `sigmoid(t1·logit − b)` (0.5).
+    /// Iso level on the occupancy `sigmoid(t1·logit − b)` (0.5): the design's boundary. The
+    /// mesh is extracted at this level or, with `iso_search`, at a lower one that keeps the
+    /// designed silhouettes (see `mesh/fit.rs`).
     pub iso: f32,
+    /// Try lower extraction levels, every `iso_step` down to `iso_lowest`, and keep the one
+    /// whose smoothed mesh best matches the targets at the nominal view (true).
+    pub iso_search: bool,
+    /// Lowest extraction level the search tries (0.15).
+    pub iso_lowest: f32,
+    /// Step between tried levels (0.05).
+    pub iso_step: f32,
+    /// `mia design` warns when a view's mesh IoU and voxel IoU differ by more than this (0.02).
+    pub fidelity_tolerance: f32,
     /// Taubin smoothing passes (each a λ and a μ step; 15), λ 0.5, μ −0.53.
     pub taubin_iterations: usize,
     pub taubin_lambda: f32,
@@ -29,6 +40,10 @@ impl Default for MeshConfig {
     fn default() -> Self {
         MeshConfig {
             iso: 0.5,
+            iso_search: true,
+            iso_lowest: 0.15,
+            iso_step: 0.05,
+            fidelity_tolerance: 0.02,
             taubin_iterations: 15,
             taubin_lambda: 0.5,
             taubin_mu: -0.53,
@@ -44,6 +59,9 @@ impl MeshConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::finite(&[
             ("mesh.iso", self.iso),
+            ("mesh.iso_lowest", self.iso_lowest),
+            ("mesh.iso_step", self.iso_step),
+            ("mesh.fidelity_tolerance", self.fidelity_tolerance),
             ("mesh.taubin_lambda", self.taubin_lambda),
             ("mesh.taubin_mu", self.taubin_mu),
             ("mesh.colour_inset", self.colour_inset),
@@ -52,6 +70,14 @@ impl MeshConfig {
             ("mesh.decimate_colour_weight", self.decimate_colour_weight),
         ])?;
         ConfigError::unit("mesh.iso", self.iso)?;
+        ConfigError::unit("mesh.iso_lowest", self.iso_lowest)?;
+        ConfigError::unit("mesh.fidelity_tolerance", self.fidelity_tolerance)?;
+        if self.iso_search && !(self.iso_step > 0.0 && self.iso_step <= 0.5) {
+            return Err(ConfigError::rule(format!(
+                "mesh.iso_step: {} must lie in (0, 0.5] when mesh.iso_search is on",
+                self.iso_step
+            )));
+        }
         if !(self.decimate > 0.0 && self.decimate <= 1.0) {
             return Err(ConfigError::rule(format!(
                 "mesh.decimate: {} must lie in (0, 1] (the share of triangles to keep)",

@@ -1,12 +1,15 @@
 //! From the final grid to the printed mesh: cavity filling and component labelling
 //! (`components`), `marching` cubes, Taubin `smoothing`, the colour `bake`,
 //! `decimate` and the mesh's printability figures (`mesh_stats`), joined in one step by
-//! [`printed_mesh`]; [`MeshConfig`] holds the parameters of every step.
+//! [`printed_mesh`]; `fit` chooses the extraction level that keeps the designed silhouettes
+//! and measures the printed mesh the way `mia eval` does. [`MeshConfig`] holds the
+//! parameters of every step.
 
 mod bake;
 mod components;
 mod config;
 mod decimate;
+mod fit;
 mod marching;
 mod mesh_stats;
 mod printed;
@@ -18,6 +21,5 @@ pub use components::{
     label_components, label_components_with, largest_component, member_neighbours,
 };
 pub use config::MeshConfig;
-pub use decimate::DecimateReport;
 pub use mesh_stats::MeshStats;
-pub use printed::printed_mesh;
+pub use printed::{printed_mesh, MeshTargets, PrintedMesh};

@@ -1,16 +1,24 @@
 //! The mesh stage as one step: from the final occupancy and colour grids to the printed
-//! mesh (cavities filled, iso-surface, Taubin smoothing, colour bake, optional decimation).
+//! mesh (the extraction level chosen to keep the silhouettes, cavities filled, iso-surface,
+//! Taubin smoothing, colour bake, optional decimation), and the printed mesh's IoU.
 
 use super::bake::bake_colours;
-use super::components::fill_cavities;
 use super::config::MeshConfig;
 use super::decimate::{decimate, DecimateReport, DecimateSettings};
-use super::marching::extract_surface;
+use super::fit::{fit_mesh, mesh_iou, IsoTrial};
 use super::mesh_stats::{mesh_stats, MeshStats};
-use super::smoothing::taubin;
 use crate::error::DesignError;
 use crate::grid::GridGeometry;
-use scenes::TriangleMesh;
+use crate::targets::Target;
+use scenes::{Scene, TriangleMesh, ViewerAngle};
+
+/// What the mesh is measured against: the scene's views at the nominal angle and the targets
+/// at the scene's image size, as `mia eval` loads them.
+pub struct MeshTargets<'a> {
+    pub scene: &'a Scene,
+    pub nominal: ViewerAngle,
+    pub targets: [&'a Target; 2],
+}
 
 /// The printed mesh and what making it did.
 pub struct PrintedMesh {
@@ -20,33 +28,44 @@ pub struct PrintedMesh {
     pub decimation: Option<DecimateReport>,
     /// Voxels of enclosed cavities filled before meshing.
     pub filled_cavities: usize,
+    /// The extraction level used, the levels tried and what each gave.
+    pub iso: f32,
+    pub iso_trials: Vec<IsoTrial>,
+    /// Voxels above the extraction level emptied because they touch no part of the design.
+    pub dropped_voxels: usize,
+    /// IoU of the printed mesh (after bake and decimation), direct then mirror, at the
+    /// nominal angle against [`MeshTargets`].
+    pub iou: [f32; 2],
 }
 
-/// Fills cavities, extracts the iso-surface, smooths it, bakes the colours and decimates
-/// when asked (keeping the full mesh, with a warning, if decimation breaks the surface).
+/// Chooses the extraction level ([`fit_mesh`]: cavities filled, iso-surface, Taubin
+/// smoothing), bakes the colours and decimates when asked (keeping the full mesh, with a
+/// warning, if decimation breaks the surface), then measures the printed mesh's IoU.
 /// `iters` only names the run in the error for an empty design.
 pub fn printed_mesh(
     geom: &GridGeometry,
-    occupancy: &mut [f32],
+    occupancy: &mut Vec<f32>,
     colour: &[[f32; 3]],
     cfg: &MeshConfig,
+    against: &MeshTargets,
     iters: usize,
     warnings: &mut Vec<String>,
 ) -> Result<PrintedMesh, DesignError> {
-    let filled_cavities = fill_cavities(geom, occupancy, cfg.iso);
-    let mut mesh = extract_surface(geom, occupancy, cfg.iso);
+    let fitted = fit_mesh(
+        geom,
+        occupancy,
+        cfg,
+        against.scene,
+        &against.nominal,
+        against.targets,
+    );
+    let mut mesh = fitted.mesh;
     if mesh.triangles.is_empty() {
         return Err(DesignError::Mesh(format!(
             "the design is empty: no voxel's occupancy exceeds the iso level {} after {} iterations",
             cfg.iso, iters
         )));
     }
-    taubin(
-        &mut mesh,
-        cfg.taubin_iterations,
-        cfg.taubin_lambda,
-        cfg.taubin_mu,
-    );
     bake_colours(&mut mesh, geom, occupancy, colour, cfg.colour_inset);
     mesh.validate().map_err(DesignError::Mesh)?;
     let mut stats = mesh_stats(&mesh);
@@ -82,10 +101,15 @@ pub fn printed_mesh(
             stats.components
         ));
     }
+    let iou = mesh_iou(against.scene, &mesh, &against.nominal, against.targets);
     Ok(PrintedMesh {
         mesh,
         stats,
         decimation,
-        filled_cavities,
+        filled_cavities: fitted.filled_cavity_voxels,
+        iso: fitted.iso,
+        iso_trials: fitted.trials,
+        dropped_voxels: fitted.dropped_voxels,
+        iou,
     })
 }

@@ -1,0 +1,172 @@
+//! The mesh keeps the design: the printed surface's silhouettes, measured with the
+//! verifier's image model, and the iso level chosen so they stay as wide as designed.
+//!
+//! Why the iso level moves: the optimizer's emission–absorption renderer sees a soft
+//! boundary. A ray grazing the low-occupancy voxels around a stroke still accumulates
+//! opacity, so the designed silhouette is wider than the occupancy-0.5 surface, and Taubin
+//! smoothing thins strokes further. Measured at 64³ on five generated pairs (one per
+//! category), the mesh at iso 0.5 covered 1–4% fewer target pixels than the voxel design.
+//! So the mesh is extracted at the lowest of a few iso levels at or below `mesh.iso` that
+//! best keeps the nominal-view silhouettes of both views, after smoothing, measured the way
+//! `mia eval` measures the path-traced mesh (scene image size, the same target framing, the
+//! tag masks by [`scenes::mesh_silhouette`]). Lowering the level only grows the parts that
+//! exist at `mesh.iso` (hysteresis): voxels above the lower level that are not
+//! face-connected to a voxel above `mesh.iso` are emptied, so no new floating part appears.
+
+use super::components::{fill_cavities, label_components_with};
+use super::config::MeshConfig;
+use super::marching::extract_surface;
+use super::smoothing::taubin;
+use crate::grid::GridGeometry;
+use crate::targets::Target;
+use scenes::{mesh_silhouette, Scene, TriangleMesh, ViewKind, ViewerAngle};
+use serde::Serialize;
+
+/// The mesh IoU of the direct and mirror views at one viewer angle, against targets loaded
+/// at the scene's image size.
+pub fn mesh_iou(
+    scene: &Scene,
+    mesh: &TriangleMesh,
+    angle: &ViewerAngle,
+    targets: [&Target; 2],
+) -> [f32; 2] {
+    [ViewKind::Direct, ViewKind::Mirror].map(|kind| {
+        let t = targets[(kind == ViewKind::Mirror) as usize];
+        let seen = mesh_silhouette(scene, mesh, angle, kind, t.width, t.height);
+        metrics::shape_score(&seen, &metrics::mask_above(&t.mask, 0.5)) as f32
+    })
+}
+
+/// One tried iso level.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct IsoTrial {
+    pub iso: f32,
+    /// Mesh IoU, direct then mirror, at the nominal angle.
+    pub iou: [f32; 2],
+}
+
+/// The mesh of an occupancy field and how its iso level was chosen.
+pub struct FittedMesh {
+    pub mesh: TriangleMesh,
+    pub iso: f32,
+    /// Empty voxels in sealed cavities that were filled (see [`fill_cavities`]).
+    pub filled_cavity_voxels: usize,
+    /// Voxels above the chosen level dropped because they do not touch the design's parts.
+    pub dropped_voxels: usize,
+    pub trials: Vec<IsoTrial>,
+}
+
+/// Empties the voxels above `low` that are not face-connected to a voxel above `high`;
+/// returns how many.
+pub fn keep_grown_parts(geom: &GridGeometry, occupancy: &mut [f32], high: f32, low: f32) -> usize {
+    if low >= high {
+        return 0;
+    }
+    let above: Vec<bool> = occupancy.iter().map(|&o| o > low).collect();
+    let (labels, sizes) = label_components_with(geom, &above, false);
+    let mut anchored = vec![false; sizes.len()];
+    for (i, &l) in labels.iter().enumerate() {
+        if l > 0 && occupancy[i] > high {
+            anchored[l as usize] = true;
+        }
+    }
+    let mut dropped = 0;
+    for (i, &l) in labels.iter().enumerate() {
+        if l > 0 && !anchored[l as usize] {
+            occupancy[i] = 0.0;
+            dropped += 1;
+        }
+    }
+    dropped
+}
+
+/// Surface of `occupancy` at `iso` (hysteresis towards `cfg.iso`, cavities filled), smoothed.
+/// `occupancy` is changed as the mesh needs (cavities filled, unanchored voxels emptied).
+fn surface_at(
+    geom: &GridGeometry,
+    occupancy: &mut [f32],
+    cfg: &MeshConfig,
+    iso: f32,
+) -> (TriangleMesh, usize, usize) {
+    let dropped = keep_grown_parts(geom, occupancy, cfg.iso, iso);
+    let filled = fill_cavities(geom, occupancy, iso);
+    let mut mesh = extract_surface(geom, occupancy, iso);
+    taubin(
+        &mut mesh,
+        cfg.taubin_iterations,
+        cfg.taubin_lambda,
+        cfg.taubin_mu,
+    );
+    (mesh, filled, dropped)
+}
+
+/// The iso levels tried: `cfg.iso` and, with the search on, every `iso_step` below it down
+/// to `iso_lowest`.
+pub fn iso_levels(cfg: &MeshConfig) -> Vec<f32> {
+    let mut levels = vec![cfg.iso];
+    if cfg.iso_search && cfg.iso_step > 0.0 {
+        let mut k = 1;
+        loop {
+            let l = cfg.iso - k as f32 * cfg.iso_step;
+            if l < cfg.iso_lowest - 1e-6 || l <= 0.0 {
+                break;
+            }
+            levels.push(l);
+            k += 1;
+        }
+    }
+    levels
+}
+
+/// Extracts the mesh at the iso level (of [`iso_levels`]) whose smoothed surface has the
+/// highest mean nominal-view IoU of the two views; ties keep the higher level. `occupancy`
+/// ends as the chosen mesh needs it.
+pub fn fit_mesh(
+    geom: &GridGeometry,
+    occupancy: &mut Vec<f32>,
+    cfg: &MeshConfig,
+    scene: &Scene,
+    nominal: &ViewerAngle,
+    targets: [&Target; 2],
+) -> FittedMesh {
+    let levels = iso_levels(cfg);
+    let mut trials = Vec::with_capacity(levels.len());
+    let mut best: Option<(f32, FittedMesh, Vec<f32>)> = None;
+    for &iso in &levels {
+        let mut occ = occupancy.clone();
+        let (mesh, filled, dropped) = surface_at(geom, &mut occ, cfg, iso);
+        if mesh.triangles.is_empty() {
+            continue;
+        }
+        let iou = mesh_iou(scene, &mesh, nominal, targets);
+        trials.push(IsoTrial { iso, iou });
+        let score = 0.5 * (iou[0] + iou[1]);
+        if best.as_ref().is_none_or(|(s, _, _)| score > *s) {
+            let fitted = FittedMesh {
+                mesh,
+                iso,
+                filled_cavity_voxels: filled,
+                dropped_voxels: dropped,
+                trials: Vec::new(),
+            };
+            best = Some((score, fitted, occ));
+        }
+        if levels.len() == 1 {
+            break;
+        }
+    }
+    match best {
+        Some((_, mut fitted, occ)) => {
+            *occupancy = occ;
+            fitted.trials = trials;
+            fitted
+        }
+        None => FittedMesh {
+            mesh: TriangleMesh::default(),
+            iso: cfg.iso,
+            filled_cavity_voxels: 0,
+            dropped_voxels: 0,
+            trials,
+        },
+    }
+}
