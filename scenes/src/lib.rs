@@ -27,6 +27,7 @@ pub mod mesh;
 pub mod mesh_io;
 pub mod scene;
 pub mod silhouette;
+mod validate;
 pub mod views;
 
 pub use angles::{sample_angles, ViewerAngle};
