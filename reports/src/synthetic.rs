@@ -82,16 +82,6 @@ fn paint(size: u32, mask: &[bool], fg: [u8; 3], bg: Option<[u8; 3]>) -> RgbaImag
     })
 }
 
-fn iou(a: &[bool], b: &[bool]) -> f64 {
-    let inter = a.iter().zip(b).filter(|(x, y)| **x && **y).count();
-    let union = a.iter().zip(b).filter(|(x, y)| **x || **y).count();
-    if union == 0 {
-        1.0
-    } else {
-        inter as f64 / union as f64
-    }
-}
-
 fn write_png(dir: &Path, rel: &str, img: &RgbaImage, omit: &[String]) -> Result<(), ReportError> {
     if omit.iter().any(|o| o == rel) {
         return Ok(());
@@ -198,7 +188,7 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
                         std::fs::create_dir_all(dir.join(&render_dir)).map_err(io)?;
                         write_exr(&dir.join(&exr_rel), *view, &m, colour(p, v), size)?;
                     }
-                    let ss = iou(&m, &targets[v]);
+                    let ss = metrics::shape_score(&m, &targets[v]);
                     views.push(ViewMetrics {
                         angle_index: a,
                         elevation_deg: elevation,

@@ -19,28 +19,17 @@ pub fn render_view(vol: &Volume, view: &DesignView, spacing: f32, s: &MarchSetti
 }
 
 /// IoU of the rendered mask (alpha > 0.5) with a target mask, and the mean over RGB of the
-/// absolute colour difference over their intersection (un-premultiplied colour).
+/// absolute colour difference over their intersection (un-premultiplied colour): the
+/// metrics crate's SS and CS, so design-time and path-traced numbers follow one rule. CS is
+/// 0 (not "none") when the masks do not overlap, as `design.json` has always reported it.
 pub fn mask_metrics(pixels: &[Pixel], mask: &[f32], colour: &[[f32; 3]]) -> (f32, f32) {
-    let (mut inter, mut union) = (0usize, 0usize);
-    let mut err = 0.0f64;
-    for (i, p) in pixels.iter().enumerate() {
-        let a = p.alpha > 0.5;
-        let t = mask[i] > 0.5;
-        if a && t {
-            inter += 1;
-            for ch in 0..3 {
-                err +=
-                    ((p.colour[ch] / p.alpha).clamp(0.0, 1.0) - colour[i][ch]).abs() as f64 / 3.0;
-            }
-        }
-        if a || t {
-            union += 1;
-        }
-    }
-    let iou = if union == 0 {
-        1.0
-    } else {
-        inter as f32 / union as f32
-    };
-    (iou, (err / inter.max(1) as f64) as f32)
+    let predicted: Vec<bool> = pixels.iter().map(|p| p.alpha > 0.5).collect();
+    let target = metrics::mask_above(mask, 0.5);
+    let albedo: Vec<[f32; 3]> = pixels
+        .iter()
+        .map(|p| p.colour.map(|c| (c / p.alpha).clamp(0.0, 1.0)))
+        .collect();
+    let iou = metrics::shape_score(&predicted, &target) as f32;
+    let cs = metrics::colour_error(&predicted, &target, &albedo, colour).unwrap_or(0.0) as f32;
+    (iou, cs)
 }
