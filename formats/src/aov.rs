@@ -10,7 +10,7 @@
 //! `variance.R/G/B` (variance of the pixel mean of the radiance: the sample variance / spp).
 
 use exr::prelude::*;
-use scenes::mesh::linear_to_srgb;
+use scenes::linear_to_srgb;
 use scenes::ViewKind;
 use std::path::{Path, PathBuf};
 

@@ -27,7 +27,7 @@ use obvhs::ray::{Ray, RayHit};
 use obvhs::triangle::Triangle;
 use obvhs::BvhBuildParams;
 use rayon::prelude::*;
-use scenes::mesh::TriangleMesh;
+use scenes::TriangleMesh;
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 

@@ -12,7 +12,7 @@
 
 use crate::topology::Topology;
 use glam::DVec3;
-use scenes::mesh::TriangleMesh;
+use scenes::TriangleMesh;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -4,7 +4,7 @@
 //! STL-like exports) duplicate vertices, and a seam of duplicates would otherwise read as a
 //! boundary although the surface is closed. Nothing is merged that is not exactly coincident.
 
-use scenes::mesh::TriangleMesh;
+use scenes::TriangleMesh;
 use std::collections::HashMap;
 
 /// One undirected edge `(a, b)`, `a < b` (welded vertex indices), and the faces using it.

@@ -237,7 +237,7 @@ pub fn side_by_side(
 ) -> image::RgbImage {
     let (w, h) = (ours.width as u32, ours.height as u32);
     let mut out = image::RgbImage::new(3 * w, h);
-    let enc = |x: f32| (scenes::mesh::linear_to_srgb(x * exposure) * 255.0).round() as u8;
+    let enc = |x: f32| (scenes::linear_to_srgb(x * exposure) * 255.0).round() as u8;
     for y in 0..h {
         for x in 0..w {
             let i = (y * w + x) as usize;

@@ -13,8 +13,8 @@
 //! object with face normals.
 
 use glam::{Mat4, Vec3};
-use scenes::mesh::{PlyColours, TriangleMesh};
 use scenes::{Camera, Projection, Scene};
+use scenes::{PlyColours, TriangleMesh};
 use std::fmt::Write as _;
 use std::io;
 use std::path::{Path, PathBuf};

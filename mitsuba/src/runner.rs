@@ -304,9 +304,7 @@ pub fn compare_views(
 
 /// The linear albedo our renderer gives a mesh without colours.
 pub fn uncoloured_linear(settings: &RenderSettings) -> [f32; 3] {
-    settings
-        .default_object_colour
-        .map(scenes::mesh::srgb_to_linear)
+    settings.default_object_colour.map(scenes::srgb_to_linear)
 }
 
 /// One timing run.

@@ -16,7 +16,7 @@ use crate::schedule::final_params;
 use crate::stabilisers::{drop_small_solids, ViewTargets};
 use crate::targets::{load_target_with, pair_warnings, Target};
 use indicatif::{ProgressBar, ProgressStyle};
-use scenes::angles::centre_angle;
+use scenes::centre_angle;
 use scenes::Scene;
 use serde::Serialize;
 use sha2::{Digest, Sha256};

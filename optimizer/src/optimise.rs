@@ -75,7 +75,7 @@ impl Problem<'_> {
     }
 
     pub fn centre_views(&self, width: u32, height: u32) -> [DesignView; 2] {
-        let a = scenes::angles::centre_angle(&self.scene.viewer);
+        let a = scenes::centre_angle(&self.scene.viewer);
         design_views(self.scene, &a, width, height)
     }
 }

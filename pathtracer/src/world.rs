@@ -6,7 +6,7 @@ use crate::light::{LightSet, RectLight};
 use crate::material::{Bsdf, MirrorCoating};
 use crate::shape::{recip, AaBox, DiskPart, MirrorDisk, Rect, WatertightRay};
 use glam::{Vec3, Vec3A};
-use scenes::mesh::srgb_to_linear;
+use scenes::srgb_to_linear;
 use scenes::{Scene, TriangleMesh};
 
 /// Mitsuba 3's `math::RayEpsilon` (1500 · 2⁻²⁴): rays spawned at a surface point `p` start

@@ -77,7 +77,7 @@ fn agreement(
 fn rasterised_masks_match_the_tags_at_the_nominal_view() {
     let s = scene();
     let mesh = shapes(s.object.center);
-    let angle = scenes::angles::centre_angle(&s.viewer);
+    let angle = scenes::centre_angle(&s.viewer);
     for kind in [ViewKind::Direct, ViewKind::Mirror] {
         let (iou, pixels) = agreement(&s, &mesh, &angle, kind);
         assert!(pixels > 300, "{kind:?}: only {pixels} pixels");
@@ -96,7 +96,7 @@ fn rasterised_mirror_mask_knows_the_disk_and_the_blocked_reflection() {
     // A mirror that only shows part of the reflection.
     let mut small = s.clone();
     small.mirror.radius = 0.012;
-    let nominal = scenes::angles::centre_angle(&s.viewer);
+    let nominal = scenes::centre_angle(&s.viewer);
     let (iou, pixels) = agreement(&small, &mesh, &nominal, ViewKind::Mirror);
     assert!(pixels > 100);
     // Edge pixels of the disk differ (the tags average jittered samples): a looser bound.

@@ -169,7 +169,7 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
         // serves no bench: `--resume` works per job. 480 of them would fill a disk at night.
         let _ = std::fs::remove_file(design_dir.join(optimizer::checkpoint::FILE_NAME));
         let mesh_path = design_dir.join("design.ply");
-        let mesh = scenes::mesh_io::read_mesh(&mesh_path)?;
+        let mesh = scenes::read_mesh(&mesh_path)?;
         let mut settings = pathtracer::RenderSettings::from_scene(scene);
         settings.spp = suite.spp;
         settings.seed = suite.seed;

@@ -169,7 +169,7 @@ pub fn evaluate(
     targets: &TargetConfig,
     design: Option<DesignFacts>,
 ) -> Result<Evaluation> {
-    let mesh = scenes::mesh_io::read_mesh(mesh_path)?;
+    let mesh = scenes::read_mesh(mesh_path)?;
     let views = rendered_views(renders_dir)?;
     let mut cache: HashMap<(String, usize, usize), optimizer::Target> = HashMap::new();
     let mut scored = Vec::with_capacity(views.len());

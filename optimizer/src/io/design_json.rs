@@ -66,7 +66,7 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
             "source_size": [targets[v].source_size.0, targets[v].source_size.1],
         })
     };
-    let centre_angle = scenes::angles::centre_angle(&scene.viewer);
+    let centre_angle = scenes::centre_angle(&scene.viewer);
     let printed = r.printed;
     let [ew, eh] = scene.viewer.image_size;
     let mesh_view = |v: usize| {

@@ -114,7 +114,7 @@ pub fn problem_for(
     let (w, h) = cfg.render_size(scene.viewer.image_size);
     let spacing = scene.object.extent / cfg.points_per_side() as f32;
     let density = solid(&geom);
-    let angle = scenes::angles::centre_angle(&scene.viewer);
+    let angle = scenes::centre_angle(&scene.viewer);
     let make = |w: u32, h: u32| {
         let views = optimizer::render::design_views(&scene, &angle, w, h);
         let a = render_alpha(&geom, &density, &views, spacing);
