@@ -68,7 +68,8 @@ pub fn printability_with(
     mesh: &TriangleMesh,
     config: &PrintabilityConfig,
 ) -> Result<Printability, MetricsError> {
-    mesh.validate().map_err(MetricsError::InvalidMesh)?;
+    mesh.validate()
+        .map_err(|defect| MetricsError::InvalidMesh(defect.to_string()))?;
     let topo = Topology::new(mesh);
     let boundary = topo.boundary_edges();
     let non_manifold = topo.non_manifold_edges();

@@ -80,11 +80,10 @@ pub fn render_scene_with_source(
     if !problems.is_empty() {
         return Err(RenderError::InvalidSettings(problems.join("; ")));
     }
-    mesh.validate()
-        .map_err(|message| RenderError::InvalidMesh {
-            path: mesh_name.clone(),
-            message,
-        })?;
+    mesh.validate().map_err(|defect| RenderError::InvalidMesh {
+        path: mesh_name.clone(),
+        message: defect.to_string(),
+    })?;
     let fitted;
     let mesh = if settings.fit {
         fitted = fit_mesh(mesh, &scene.object);

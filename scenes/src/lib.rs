@@ -38,7 +38,7 @@ pub use camera::{Camera, CameraBasis, Projection, Ray};
 pub use checks::{check_angle, check_scene, AngleCheck, CheckReport, Warning};
 pub use error::{FieldProblem, SceneError};
 pub use geometry::{reflect_direction, reflect_point, MirrorPlane};
-pub use mesh::{linear_to_srgb, srgb_to_linear, PlyColours, TriangleMesh};
+pub use mesh::{linear_to_srgb, srgb_to_linear, MeshDefect, PlyColours, TriangleMesh};
 pub use mesh_io::{read_mesh, read_obj_from, read_ply_from, MeshError};
 pub use scene::{
     Environment, Light, Mirror, MirrorFrame, ObjectVolume, RenderDefaults, Room, Scene, Table,

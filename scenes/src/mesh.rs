@@ -6,6 +6,25 @@ use glam::Vec3;
 use std::io::{self, Write};
 use std::path::Path;
 
+/// What makes a mesh unusable ([`TriangleMesh::validate`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshDefect {
+    #[error("the mesh is empty ({vertices} vertices, {triangles} triangles)")]
+    Empty { vertices: usize, triangles: usize },
+    #[error("vertex {vertex} has a non-finite coordinate {position:?}")]
+    NonFiniteVertex { vertex: usize, position: [f32; 3] },
+    #[error("face {face} refers to vertex {indices:?} but the mesh has only {vertices} vertices")]
+    IndexOutOfRange {
+        face: usize,
+        indices: [u32; 3],
+        vertices: u32,
+    },
+    #[error("{colours} colours for {vertices} vertices")]
+    ColourCount { colours: usize, vertices: usize },
+    #[error("vertex {vertex} has a non-finite colour")]
+    NonFiniteColour { vertex: usize },
+}
+
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TriangleMesh {
     pub positions: Vec<Vec3>,
@@ -97,20 +116,19 @@ impl TriangleMesh {
             .sum()
     }
 
-    /// Checks indices, finiteness and colour count; the message says what is wrong.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks indices, finiteness and colour count; the error says what is wrong.
+    pub fn validate(&self) -> Result<(), MeshDefect> {
         if self.positions.is_empty() || self.triangles.is_empty() {
-            return Err(format!(
-                "the mesh is empty ({} vertices, {} triangles)",
-                self.positions.len(),
-                self.triangles.len()
-            ));
+            return Err(MeshDefect::Empty {
+                vertices: self.positions.len(),
+                triangles: self.triangles.len(),
+            });
         }
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
-            return Err(format!(
-                "vertex {i} has a non-finite coordinate {:?}",
-                self.positions[i].to_array()
-            ));
+            return Err(MeshDefect::NonFiniteVertex {
+                vertex: i,
+                position: self.positions[i].to_array(),
+            });
         }
         let n = self.positions.len() as u32;
         if let Some((i, t)) = self
@@ -119,24 +137,24 @@ impl TriangleMesh {
             .enumerate()
             .find(|(_, t)| t.iter().any(|&v| v >= n))
         {
-            return Err(format!(
-                "face {i} refers to vertex {:?} but the mesh has only {n} vertices",
-                t
-            ));
+            return Err(MeshDefect::IndexOutOfRange {
+                face: i,
+                indices: *t,
+                vertices: n,
+            });
         }
         if let Some(colours) = &self.colours {
             if colours.len() != self.positions.len() {
-                return Err(format!(
-                    "{} colours for {} vertices",
-                    colours.len(),
-                    self.positions.len()
-                ));
+                return Err(MeshDefect::ColourCount {
+                    colours: colours.len(),
+                    vertices: self.positions.len(),
+                });
             }
             if let Some(i) = colours
                 .iter()
                 .position(|c| !c.iter().all(|x| x.is_finite()))
             {
-                return Err(format!("vertex {i} has a non-finite colour"));
+                return Err(MeshDefect::NonFiniteColour { vertex: i });
             }
         }
         Ok(())
@@ -267,13 +285,14 @@ mod tests {
     fn validate_names_the_problem() {
         let mut m = TriangleMesh::cuboid(Vec3::ZERO, Vec3::ONE, Some([1.0, 0.0, 0.0]));
         m.triangles[3][1] = 99;
-        assert!(m.validate().unwrap_err().contains("face 3"));
+        assert!(m.validate().unwrap_err().to_string().contains("face 3"));
         let mut m = TriangleMesh::cuboid(Vec3::ZERO, Vec3::ONE, None);
         m.positions[2].y = f32::NAN;
-        assert!(m.validate().unwrap_err().contains("vertex 2"));
+        assert!(m.validate().unwrap_err().to_string().contains("vertex 2"));
         assert!(TriangleMesh::default()
             .validate()
             .unwrap_err()
+            .to_string()
             .contains("empty"));
     }
 

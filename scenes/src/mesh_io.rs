@@ -65,9 +65,9 @@ pub fn read_mesh(path: &Path) -> Result<TriangleMesh, MeshError> {
             })
         }
     };
-    mesh.validate().map_err(|message| MeshError::Invalid {
+    mesh.validate().map_err(|defect| MeshError::Invalid {
         path: path.to_path_buf(),
-        message,
+        message: defect.to_string(),
     })?;
     Ok(mesh)
 }

@@ -67,7 +67,8 @@ pub fn printed_mesh(
         )));
     }
     bake_colours(&mut mesh, geom, occupancy, colour, cfg.colour_inset);
-    mesh.validate().map_err(DesignError::Mesh)?;
+    mesh.validate()
+        .map_err(|defect| DesignError::Mesh(defect.to_string()))?;
     let mut stats = mesh_stats(&mesh);
     let mut decimation = None;
     if cfg.decimate < 1.0 {
