@@ -16,8 +16,8 @@ use crate::schedule::final_params;
 use crate::stabilisers::{drop_small_solids, ViewTargets};
 use crate::targets::{load_target_with, pair_warnings, Target};
 use indicatif::{ProgressBar, ProgressStyle};
-use scenes::centre_angle;
-use scenes::Scene;
+
+use scenes::{centre_angle, Scene, ViewKind};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -333,14 +333,14 @@ fn prepare_targets(
 /// A warning per view whose printed mesh IoU differs from the voxel design's by more than
 /// `tolerance`: the object the path tracer sees is then not the one the optimizer designed.
 fn fidelity_warnings(voxel: [f32; 2], mesh: [f32; 2], tolerance: f32) -> Vec<String> {
-    ["direct", "mirror"]
+    [ViewKind::Direct, ViewKind::Mirror]
         .iter()
         .enumerate()
         .filter(|&(v, _)| (mesh[v] - voxel[v]).abs() > tolerance)
-        .map(|(v, name)| {
+        .map(|(v, kind)| {
             format!(
-                "the printed mesh's {name} IoU {:.3} differs from the voxel design's {:.3} by more than {tolerance} (design_metrics.mesh in design.json)",
-                mesh[v], voxel[v]
+                "the printed mesh's {} IoU {:.3} differs from the voxel design's {:.3} by more than {tolerance} (design_metrics.mesh in design.json)",
+                kind.name(), mesh[v], voxel[v]
             )
         })
         .collect()

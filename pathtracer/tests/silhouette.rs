@@ -89,8 +89,9 @@ fn rasterised_masks_match_the_tags_at_the_nominal_view() {
 fn rasterised_mirror_mask_knows_the_disk_and_the_blocked_reflection() {
     let s = scene();
     let mesh = shapes(s.object.center);
-    // Low: the object hides part of its own reflection (the scene file says 35% at 20°).
-    let low = ViewerAngle::new(0, 20.0, 0.0);
+    // Low: the object hides part of its own reflection. At 10° ignoring that drops the
+    // agreement to 0.95, so this bound needs the blocked-reflection rule.
+    let low = ViewerAngle::new(0, 10.0, 0.0);
     let (iou, _) = agreement(&s, &mesh, &low, ViewKind::Mirror);
     assert!(iou > 0.97, "blocked reflection: IoU {iou}");
     // A mirror that only shows part of the reflection.

@@ -15,8 +15,8 @@ use crate::mesh::TriangleMesh;
 use crate::{Scene, ViewKind, ViewerAngle};
 use glam::Vec3;
 
-/// The mask of `kind` (direct or mirror; the hero view has no mask) at `angle`, `width` ×
-/// `height` pixels, row-major with row 0 at the top: true where the view sees `mesh`.
+/// The mask of `kind` at `angle` (for the hero view, its direct hits), `width` × `height`
+/// pixels, row-major with row 0 at the top: true where the view sees `mesh`.
 pub fn mesh_silhouette(
     scene: &Scene,
     mesh: &TriangleMesh,
@@ -25,18 +25,13 @@ pub fn mesh_silhouette(
     width: u32,
     height: u32,
 ) -> Vec<bool> {
-    let sized = |mut c: Camera| {
-        c.width = width;
-        c.height = height;
-        c
-    };
+    let mut camera = scene.camera(kind, angle);
+    camera.width = width;
+    camera.height = height;
     match kind {
-        ViewKind::Direct | ViewKind::Hero => {
-            let camera = sized(scene.direct_camera(angle));
-            rasterise(&camera, mesh, |p| p)
-        }
+        // The hero view's mask is its `tag.direct`: the object seen directly.
+        ViewKind::Direct | ViewKind::Hero => rasterise(&camera, mesh, |p| p),
         ViewKind::Mirror => {
-            let camera = sized(scene.mirror_camera(angle));
             let plane = scene.mirror_plane();
             let reflected = rasterise(&camera, mesh, |p| plane.reflect_point(p));
             let blocked = rasterise(&camera, mesh, |p| p);

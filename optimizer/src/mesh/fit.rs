@@ -120,7 +120,7 @@ pub fn iso_levels(cfg: &MeshConfig) -> Vec<f32> {
 
 /// Extracts the mesh at the iso level (of [`iso_levels`]) whose smoothed surface has the
 /// highest mean nominal-view IoU of the two views; ties keep the higher level. `occupancy`
-/// ends as the chosen mesh needs it.
+/// ends as the chosen mesh needs it. An empty mesh at every level gives an empty mesh.
 pub fn fit_mesh(
     geom: &GridGeometry,
     occupancy: &mut Vec<f32>,
@@ -129,12 +129,11 @@ pub fn fit_mesh(
     nominal: &ViewerAngle,
     targets: [&Target; 2],
 ) -> FittedMesh {
-    let levels = iso_levels(cfg);
-    let mut trials = Vec::with_capacity(levels.len());
+    let mut trials = Vec::new();
     let mut best: Option<(f32, FittedMesh, Vec<f32>)> = None;
-    for &iso in &levels {
+    for iso in iso_levels(cfg) {
         let mut occ = occupancy.clone();
-        let (mesh, filled, dropped) = surface_at(geom, &mut occ, cfg, iso);
+        let (mesh, filled_cavity_voxels, dropped_voxels) = surface_at(geom, &mut occ, cfg, iso);
         if mesh.triangles.is_empty() {
             continue;
         }
@@ -145,28 +144,23 @@ pub fn fit_mesh(
             let fitted = FittedMesh {
                 mesh,
                 iso,
-                filled_cavity_voxels: filled,
-                dropped_voxels: dropped,
+                filled_cavity_voxels,
+                dropped_voxels,
                 trials: Vec::new(),
             };
             best = Some((score, fitted, occ));
         }
-        if levels.len() == 1 {
-            break;
-        }
     }
-    match best {
-        Some((_, mut fitted, occ)) => {
-            *occupancy = occ;
-            fitted.trials = trials;
-            fitted
-        }
-        None => FittedMesh {
+    let Some((_, mut fitted, occ)) = best else {
+        return FittedMesh {
             mesh: TriangleMesh::default(),
             iso: cfg.iso,
             filled_cavity_voxels: 0,
             dropped_voxels: 0,
             trials,
-        },
-    }
+        };
+    };
+    *occupancy = occ;
+    fitted.trials = trials;
+    fitted
 }
