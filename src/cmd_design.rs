@@ -187,6 +187,27 @@ pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
             summary.iou[0], summary.iou[1], summary.colour_error[0], summary.colour_error[1]
         );
         println!(
+            "printed mesh (as `mia eval` measures it) at the nominal view: IoU direct {:.4}, mirror {:.4}",
+            summary.mesh_iou[0], summary.mesh_iou[1]
+        );
+        if let Some(r) = &summary.robust_range {
+            let span = |s: Option<[f32; 2]>| {
+                s.map_or("none".to_string(), |[a, b]| format!("{a:.1}°–{b:.1}°"))
+            };
+            println!(
+                "robust range (both views IoU ≥ {}): {:.0}% of {} angles; elevation {}, azimuth {}; mean IoU {:.3} / {:.3}, worst {:.3} / {:.3}",
+                r.min_iou,
+                100.0 * r.robust_share,
+                r.angles.len(),
+                span(r.elevation_deg),
+                span(r.azimuth_deg),
+                r.mean_iou[0],
+                r.mean_iou[1],
+                r.worst_iou[0],
+                r.worst_iou[1]
+            );
+        }
+        println!(
             "mesh: {} vertices, {} triangles, {} component(s), watertight {}, {:.2} cm³",
             m.vertices, m.triangles, m.components, m.watertight, m.volume_cm3
         );

@@ -68,6 +68,7 @@ pub fn run(global: &GlobalArgs, args: &VerifyArgs) -> Result<()> {
         scene,
     };
     anyhow::ensure!(opts.angles >= 1, "--angles must be at least 1");
+    let opts_angles = opts.angles;
     let report = pipeline::verify::verify(&args.mesh, &args.front, &args.mirror, &opts)?;
     for w in &report.warnings {
         eprintln!("warning: {w}");
@@ -79,6 +80,17 @@ pub fn run(global: &GlobalArgs, args: &VerifyArgs) -> Result<()> {
             println!("{}", v.message);
         }
         print!("{}", report.evaluation.table());
+        let n = &report.nominal;
+        println!(
+            "SS at the nominal view (Θ = {:.1}°, φ = {:.1}°): {:.3} (direct {:.3}, mirror {:.3}); over the {} sampled angles: {:.3}",
+            n.elevation_deg,
+            n.azimuth_deg,
+            n.ss,
+            n.ss_direct,
+            n.ss_mirror,
+            opts_angles,
+            report.evaluation.ss
+        );
         println!(
             "verdict: {} (renders and verify.json in {})",
             if report.pass { "PASS" } else { "FAIL" },

@@ -65,18 +65,23 @@ fn fmt_p(p: Option<f64>) -> String {
 fn table(out: &mut String, head: &str, rows: &[TableRow], main: bool, with_cost: bool) {
     let cost_head = if with_cost { " Time | Memory |" } else { "" };
     let cost_rule = if with_cost { "---|---|" } else { "" };
-    let _ = writeln!(out, "| {head} | n | SL ↑ | NL ↓ | SS ↑ | CS ↓ |{cost_head}");
-    let _ = writeln!(out, "|---|---|---|---|---|---|{cost_rule}");
+    let _ = writeln!(
+        out,
+        "| {head} | n | SL ↑ | NL ↓ | SS nominal ↑ | SS range ↑ | CS ↓ |{cost_head}"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|{cost_rule}");
     for r in rows {
         let p = r.paper;
         let _ = write!(
             out,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} |",
             display_name(&r.config, main),
             r.n,
             fmt_metric(r.sl, p.map(|p| p.sl)),
             fmt_metric(r.nl, p.map(|p| p.nl)),
-            fmt_metric(r.ss, p.map(|p| p.ss)),
+            // The paper scores the view a design was made for: its SS sits beside ours there.
+            fmt_metric(r.ss_nominal, p.map(|p| p.ss)),
+            fmt_metric(r.ss, None),
             fmt_metric(r.cs, p.and_then(|p| p.cs)),
         );
         if with_cost {
@@ -128,7 +133,8 @@ impl Tables {
             out,
             "{} pairs; {} failed records left out. Each cell: mean ± half width of the 95% \
              confidence interval (Student t) over the pairs, the paper's value in brackets. \
-             n: pairs per row. Memory: peak resident memory of the design (the paper's is \
+             n: pairs per row. SS nominal: path traced at the centre of the viewing range \
+             (the view the paper scores); SS range: mean over the sampled angles. Memory: peak resident memory of the design (the paper's is \
              GPU memory on an RTX 3090).\n",
             self.pairs, self.failed
         );

@@ -78,6 +78,13 @@ pub struct BenchRecord {
     pub cs: Option<f64>,
     pub nl: f64,
     pub sl: f64,
+    /// Path-traced SS and CS at the nominal view alone (the centre of the viewing range: the
+    /// view the paper scores); `ss`/`cs` above are means over the sampled angles. Absent in
+    /// records written before they were measured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ss_nominal: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cs_nominal: Option<f64>,
     /// The same SS/CS computed by the optimizer's own renderer at design time.
     pub design_ss: Option<f64>,
     pub design_cs: Option<f64>,
@@ -227,6 +234,8 @@ mod tests {
             cs: Some(0.02),
             nl: 0.05,
             sl: 0.98,
+            ss_nominal: None,
+            cs_nominal: None,
             design_ss: None,
             design_cs: None,
             time_s: 1.0,

@@ -31,7 +31,11 @@ pub struct TableRow {
     pub n: usize,
     pub sl: Option<MeanCi>,
     pub nl: Option<MeanCi>,
+    /// SS over the sampled angles.
     pub ss: Option<MeanCi>,
+    /// SS at the nominal view (records that carry it).
+    #[serde(default)]
+    pub ss_nominal: Option<MeanCi>,
     pub cs: Option<MeanCi>,
     pub time_s: Option<MeanCi>,
     pub peak_rss_mb: Option<MeanCi>,
@@ -134,6 +138,7 @@ fn row_for(config: &str, recs: &ByPair, full: Option<&ByPair>) -> TableRow {
         sl: mean_ci(&values(&|r| Some(r.sl))),
         nl: mean_ci(&values(&|r| Some(r.nl))),
         ss: mean_ci(&values(&|r| Some(r.ss))),
+        ss_nominal: mean_ci(&values(&|r| r.ss_nominal)),
         cs: mean_ci(&values(&|r| r.cs)),
         time_s: mean_ci(&values(&|r| Some(r.time_s))),
         peak_rss_mb: mean_ci(&values(&|r| Some(r.peak_rss_bytes as f64 / BYTES_PER_MB))),
@@ -251,6 +256,8 @@ mod tests {
             cs: (config != "SA").then_some(0.05 + 0.002 * pair as f64),
             nl: 1.0 - quality + 0.003 * pair as f64,
             sl: quality + 0.001 * (pair % 3) as f64,
+            ss_nominal: None,
+            cs_nominal: None,
             design_ss: None,
             design_cs: None,
             time_s: 10.0 + pair as f64,
@@ -330,7 +337,7 @@ mod tests {
             "AutoMIA (Full)",
             "(0.931)",
             "− SCD",
-            "| SL ↑ | NL ↓ | SS ↑ | CS ↓ | Time | Memory |",
+            "| SL ↑ | NL ↓ | SS nominal ↑ | SS range ↑ | CS ↓ | Time | Memory |",
             "(2.6 GB)",
             "1 failed",
         ] {

@@ -9,7 +9,7 @@ use crate::field::{BlockGrid, DesignField};
 use crate::grid::GridGeometry;
 use crate::io::checkpoint::{self, CheckpointHeader};
 use crate::io::{design_json, write_design_json, write_outputs, DesignRecord, Timings};
-use crate::mesh::{printed_mesh, MeshStats, MeshTargets};
+use crate::mesh::{printed_mesh, MeshStats, MeshTargets, RobustRange};
 use crate::optimise::{optimise, run_pac, OptimState, Problem};
 use crate::render::{mask_metrics, render_view, DesignView, Pixel, Volume};
 use crate::schedule::final_params;
@@ -41,6 +41,8 @@ pub struct DesignSummary {
     /// IoU of the printed mesh, direct then mirror, at the nominal angle and the scene's
     /// image size (what `mia eval` measures on the path-traced mesh there).
     pub mesh_iou: [f32; 2],
+    /// The printed mesh's IoU over the scene's viewing range (`[mesh] range_*`).
+    pub robust_range: Option<RobustRange>,
     pub mesh: Option<MeshStats>,
     pub timings: Timings,
     pub peak_rss_bytes: u64,
@@ -154,6 +156,7 @@ pub fn run_design_resumable(
                 iou: [0.0; 2],
                 colour_error: [0.0; 2],
                 mesh_iou: [0.0; 2],
+                robust_range: None,
                 mesh: None,
                 timings: Timings {
                     targets: time_targets,
@@ -245,6 +248,7 @@ pub fn run_design_resumable(
         iou: [m.metrics[0].0, m.metrics[1].0],
         colour_error: [m.metrics[0].1, m.metrics[1].1],
         mesh_iou: mesh.iou,
+        robust_range: Some(mesh.range.clone()),
         mesh: Some(mesh.stats),
         timings,
         peak_rss_bytes: rss,

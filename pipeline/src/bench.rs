@@ -140,6 +140,8 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
         cs: None,
         nl: 0.0,
         sl: 0.0,
+        ss_nominal: None,
+        cs_nominal: None,
         design_ss: None,
         design_cs: None,
         time_s: 0.0,
@@ -201,6 +203,17 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
             &config.targets,
             Some(facts.clone()),
         )?;
+        let nominal = crate::nominal::render_and_score_nominal(
+            scene,
+            &mesh,
+            &mesh_path,
+            &settings,
+            &render_dir.join("nominal"),
+            (&job.pair.front, &job.pair.mirror),
+            &config.targets,
+        )?;
+        record.ss_nominal = Some(nominal.ss);
+        record.cs_nominal = nominal.cs;
         record.ss = ev.ss;
         record.cs = ev.cs;
         record.nl = ev.nl;

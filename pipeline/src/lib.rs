@@ -1,12 +1,14 @@
 //! The jobs of mia that use every stage: `eval` (renders + targets + mesh → metrics),
 //! `verify` (render + eval of any mesh, with a verdict), `bench` (suites of pairs × configs →
-//! results.jsonl → the paper's tables) and `demo` (the whole pipeline on a built-in pair).
+//! results.jsonl → the paper's tables), `nominal` (the path-traced scores at the nominal
+//! view, shown beside the range's) and `demo` (the whole pipeline on a built-in pair).
 //! This crate is the only one besides the binary that depends on every other crate.
 
 pub mod bench;
 pub mod demo;
 pub mod eval;
 pub mod nightly;
+pub mod nominal;
 pub mod suite;
 pub mod verify;
 

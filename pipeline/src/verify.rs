@@ -3,6 +3,7 @@
 //! the likely reason from the scene's geometry checks.
 
 use crate::eval::{evaluate, Evaluation};
+use crate::nominal::{render_and_score_nominal, NominalScores};
 use anyhow::Result;
 use scenes::{check_scene, sample_angles, Scene, ViewKind};
 use serde::{Deserialize, Serialize};
@@ -59,7 +60,10 @@ pub struct Verdict {
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct VerifyReport {
+    /// Over the sampled angles (the verdicts judge each of them).
     pub evaluation: Evaluation,
+    /// At the nominal view alone: the score comparable with the paper's.
+    pub nominal: NominalScores,
     pub verdicts: Vec<Verdict>,
     /// True when no view at any angle is poor.
     pub pass: bool,
@@ -109,6 +113,15 @@ pub fn verify(
         mirror,
         &Default::default(),
         None,
+    )?;
+    let nominal = render_and_score_nominal(
+        scene,
+        &mesh,
+        &eval_mesh,
+        &settings,
+        &opts.out_dir.join("nominal"),
+        (front, mirror),
+        &Default::default(),
     )?;
     let checks = check_scene(scene, &angles);
     // The lowest sampled elevation from which the reflection is unobstructed and inside the
@@ -198,6 +211,7 @@ pub fn verify(
     warnings.extend(checks.warnings.iter().map(|w| w.message.clone()));
     let report = VerifyReport {
         evaluation,
+        nominal,
         verdicts,
         pass,
         warnings,

@@ -129,6 +129,7 @@ pub fn distribution(
 ) -> Result<Figure, ReportError> {
     let value = |r: &BenchRecord| match metric {
         Metric::Ss => Some(r.ss),
+        Metric::SsNominal => r.ss_nominal,
         Metric::Nl => Some(r.nl),
         Metric::Cs => r.cs,
         Metric::Sl => Some(r.sl),

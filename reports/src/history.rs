@@ -29,7 +29,10 @@ use std::path::Path;
 pub struct ConfigStats {
     /// Pairs that entered the means.
     pub n: usize,
+    /// SS over the sampled angles, and at the nominal view (absent in older entries).
     pub ss: Option<MeanCi>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ss_nominal: Option<MeanCi>,
     pub cs: Option<MeanCi>,
     pub nl: Option<MeanCi>,
     pub sl: Option<MeanCi>,
@@ -75,6 +78,7 @@ impl ConfigStats {
         ConfigStats {
             n: row.n,
             ss: row.ss,
+            ss_nominal: row.ss_nominal,
             cs: row.cs,
             nl: row.nl,
             sl: row.sl,
@@ -85,6 +89,7 @@ impl ConfigStats {
     pub fn get(&self, metric: Metric) -> Option<MeanCi> {
         match metric {
             Metric::Ss => self.ss,
+            Metric::SsNominal => self.ss_nominal,
             Metric::Cs => self.cs,
             Metric::Nl => self.nl,
             Metric::Sl => self.sl,
@@ -97,7 +102,10 @@ impl ConfigStats {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Metric {
+    /// SS over the sampled angles.
     Ss,
+    /// SS at the nominal view.
+    SsNominal,
     Cs,
     Nl,
     Sl,
@@ -105,15 +113,23 @@ pub enum Metric {
 }
 
 impl Metric {
-    pub const ALL: [Metric; 5] = [Metric::Ss, Metric::Cs, Metric::Nl, Metric::Sl, Metric::Time];
+    pub const ALL: [Metric; 6] = [
+        Metric::SsNominal,
+        Metric::Ss,
+        Metric::Cs,
+        Metric::Nl,
+        Metric::Sl,
+        Metric::Time,
+    ];
 
     pub fn higher_is_better(self) -> bool {
-        matches!(self, Metric::Ss | Metric::Sl)
+        matches!(self, Metric::Ss | Metric::SsNominal | Metric::Sl)
     }
 
     pub fn name(self) -> &'static str {
         match self {
-            Metric::Ss => "SS",
+            Metric::Ss => "SS range",
+            Metric::SsNominal => "SS nominal",
             Metric::Cs => "CS",
             Metric::Nl => "NL",
             Metric::Sl => "SL",
@@ -125,6 +141,7 @@ impl Metric {
     pub fn key(self) -> &'static str {
         match self {
             Metric::Ss => "ss",
+            Metric::SsNominal => "ss_nominal",
             Metric::Cs => "cs",
             Metric::Nl => "nl",
             Metric::Sl => "sl",
@@ -135,7 +152,8 @@ impl Metric {
     /// Axis label with unit and direction.
     pub fn label(self) -> &'static str {
         match self {
-            Metric::Ss => "SS (IoU, higher is better)",
+            Metric::Ss => "SS over the sampled angles (IoU, higher is better)",
+            Metric::SsNominal => "SS at the nominal view (IoU, higher is better)",
             Metric::Cs => "CS (colour error, lower is better)",
             Metric::Nl => "NL (noise level, lower is better)",
             Metric::Sl => "SL (smooth level, higher is better)",
@@ -145,7 +163,7 @@ impl Metric {
 
     fn tolerance(self, cfg: &RegressionConfig, baseline_mean: f64) -> f64 {
         match self {
-            Metric::Ss => cfg.ss,
+            Metric::Ss | Metric::SsNominal => cfg.ss,
             Metric::Cs => cfg.cs,
             Metric::Nl => cfg.nl,
             Metric::Sl => cfg.sl,
@@ -315,6 +333,7 @@ mod tests {
             ConfigStats {
                 n: 4,
                 ss: mc(ss, 0.02),
+                ss_nominal: None,
                 cs: mc(0.03, 0.005),
                 nl: mc(nl, 0.01),
                 sl: mc(0.98, 0.002),

@@ -128,6 +128,9 @@ pub fn write_report_from(
         figs.push(f);
     }
     if !ok.is_empty() {
+        if ok.iter().any(|r| r.ss_nominal.is_some()) {
+            figs.push(figures::distribution(&ok, Metric::SsNominal, cfg)?);
+        }
         figs.push(figures::distribution(&ok, Metric::Ss, cfg)?);
         figs.push(figures::distribution(&ok, Metric::Nl, cfg)?);
         figs.push(figures::time_per_grid(&ok, cfg)?);
@@ -436,6 +439,7 @@ mod tests {
         );
         for f in [
             "ss_over_elevation",
+            "distribution_ss_nominal",
             "distribution_ss",
             "distribution_nl",
             "time_per_grid",
@@ -443,7 +447,7 @@ mod tests {
             let svg = std::fs::read_to_string(out.join(format!("assets/plots/{f}.svg"))).unwrap();
             check_well_formed(&svg).unwrap_or_else(|e| panic!("{f}: {e}"));
         }
-        assert_eq!(summary.plots, 4);
+        assert_eq!(summary.plots, 5);
         assert!(summary.regressions.is_empty());
         assert!(summary.entry.configs.contains_key("Full"));
     }

@@ -232,6 +232,8 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
                 cs: (config != "SA").then(|| mean(&|v| v.cs.unwrap_or(0.0))),
                 nl: mean(&|v| v.nl),
                 sl: 0.95 - 0.05 * k as f64,
+                ss_nominal: Some((mean(&|v| v.ss) + 0.05).min(1.0)),
+                cs_nominal: (config != "SA").then(|| mean(&|v| v.cs.unwrap_or(0.0))),
                 design_ss: Some(mean(&|v| v.ss) + 0.01),
                 design_cs: None,
                 time_s: 1.5 + k as f64 + 0.1 * p as f64,

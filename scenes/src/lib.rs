@@ -17,6 +17,8 @@
 //! - `mesh_io`: reading PLY (ASCII/binary) and OBJ meshes, with errors naming the file.
 //! - `silhouette`: which pixels of the direct or mirror view see a mesh (the tag AOVs, by
 //!   rasterisation).
+//! - `visibility`: which vertices of a mesh a view sees, and through which pixel (a depth
+//!   buffer), for colouring the surface from the pictures.
 //! - [`atomic`]: write output files under a temporary name, then rename.
 
 mod angles;
@@ -32,6 +34,7 @@ mod scene;
 mod silhouette;
 mod validate;
 mod views;
+mod visibility;
 
 pub use angles::{centre_angle, sample_angles, ViewerAngle};
 pub use camera::{Camera, CameraBasis, Projection, Ray};
@@ -46,3 +49,4 @@ pub use scene::{
 };
 pub use silhouette::mesh_silhouette;
 pub use views::{viewer_direction, virtual_camera, View, ViewKind, ViewSet};
+pub use visibility::{vertex_visibility, SeenVertex};

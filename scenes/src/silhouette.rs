@@ -33,36 +33,62 @@ pub fn mesh_silhouette(
         ViewKind::Direct | ViewKind::Hero => rasterise(&camera, mesh, |p| p),
         ViewKind::Mirror => {
             let plane = scene.mirror_plane();
-            let reflected = rasterise(&camera, mesh, |p| plane.reflect_point(p));
-            let blocked = rasterise(&camera, mesh, |p| p);
-            let mut mask = reflected;
-            for (i, seen) in mask.iter_mut().enumerate() {
-                if !*seen {
-                    continue;
-                }
-                let (x, y) = (i as u32 % width, i as u32 / width);
-                let ray = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
-                let on_disk = plane
-                    .intersect_plane(ray.origin, ray.dir)
-                    .is_some_and(|t| (ray.at(t) - plane.center).length() <= plane.radius);
-                *seen = on_disk && !blocked[i];
+            let mut mask = rasterise(&camera, mesh, |p| plane.reflect_point(p));
+            let open = mirror_pixels_open(scene, &camera, mesh);
+            for (seen, open) in mask.iter_mut().zip(open) {
+                *seen &= open;
             }
             mask
         }
     }
 }
 
+/// The mirror camera's pixels through which a reflection can be seen at all: the ray through
+/// the pixel centre meets the mirror *disk* and the real object does not block it on the way
+/// (the first leg of `tag.mirror`).
+pub(crate) fn mirror_pixels_open(scene: &Scene, camera: &Camera, mesh: &TriangleMesh) -> Vec<bool> {
+    let plane = scene.mirror_plane();
+    let blocked = rasterise(camera, mesh, |p| p);
+    let width = camera.width;
+    blocked
+        .iter()
+        .enumerate()
+        .map(|(i, &blocked)| {
+            let (x, y) = (i as u32 % width, i as u32 / width);
+            let ray = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+            let on_disk = plane
+                .intersect_plane(ray.origin, ray.dir)
+                .is_some_and(|t| (ray.at(t) - plane.center).length() <= plane.radius);
+            on_disk && !blocked
+        })
+        .collect()
+}
+
 /// Marks every pixel whose centre lies inside a triangle of `mesh` after `place` (the mirror
 /// reflection, or none) and the camera's projection.
 fn rasterise(camera: &Camera, mesh: &TriangleMesh, place: impl Fn(Vec3) -> Vec3) -> Vec<bool> {
+    let w = camera.width as usize;
+    let mut mask = vec![false; w * camera.height as usize];
+    for_each_covered_pixel(camera, mesh, place, |_, x, y| mask[y * w + x] = true);
+    mask
+}
+
+/// Calls `visit(triangle index, x, y)` for every pixel whose centre lies inside a triangle
+/// of `mesh` after `place` and the camera's projection (either winding; triangles with a
+/// vertex behind the camera are skipped).
+pub(crate) fn for_each_covered_pixel(
+    camera: &Camera,
+    mesh: &TriangleMesh,
+    place: impl Fn(Vec3) -> Vec3,
+    mut visit: impl FnMut(usize, usize, usize),
+) {
     let (w, h) = (camera.width as usize, camera.height as usize);
-    let mut mask = vec![false; w * h];
     let projected: Vec<Option<(f32, f32)>> = mesh
         .positions
         .iter()
         .map(|&p| camera.project(place(p)))
         .collect();
-    for tri in &mesh.triangles {
+    for (t, tri) in mesh.triangles.iter().enumerate() {
         let [Some(a), Some(b), Some(c)] = tri.map(|v| projected[v as usize]) else {
             continue;
         };
@@ -88,12 +114,11 @@ fn rasterise(camera: &Camera, mesh: &TriangleMesh, place: impl Fn(Vec3) -> Vec3)
                     e0 <= 0.0 && e1 <= 0.0 && e2 <= 0.0
                 };
                 if inside {
-                    mask[y * w + x] = true;
+                    visit(t, x, y);
                 }
             }
         }
     }
-    mask
 }
 
 fn edge(a: (f32, f32), b: (f32, f32), p: (f32, f32)) -> f32 {

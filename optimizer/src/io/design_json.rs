@@ -110,6 +110,7 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
                 "tolerance": cfg.mesh.fidelity_tolerance,
                 "direct": mesh_view(0),
                 "mirror": mesh_view(1),
+                "range": printed.range,
             },
         },
         "mesh": {
@@ -123,6 +124,12 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
             "iso": printed.iso,
             "iso_trials": printed.iso_trials,
             "unanchored_voxels_dropped": printed.dropped_voxels,
+            "colour_from_views": printed.view_colours.map(|c| serde_json::json!({
+                "direct_only": c.direct_only,
+                "mirror_only": c.mirror_only,
+                "both": c.both,
+                "unseen": c.unseen,
+            })),
             "decimation": printed.decimation.as_ref().map(|d| serde_json::json!({
                 "keep": cfg.mesh.decimate,
                 "triangles_before": d.triangles_before,

@@ -27,6 +27,26 @@ pub struct MeshConfig {
     /// Colours are sampled this many voxels inside along the normal (0.75), so thin-surface
     /// colours come from the outer solid voxels.
     pub colour_inset: f32,
+    /// Colour the surface from the pictures (true): every vertex a design view sees at the
+    /// nominal angle takes that picture's colour at its pixel, both views blended by how
+    /// squarely each sees it (`mesh/view_colours.rs`); the field's colours fill the rest.
+    pub colour_from_views: bool,
+    /// How far (in voxels) behind the nearest surface at its pixel a vertex still counts as
+    /// seen (1).
+    pub colour_depth_tolerance: f32,
+    /// Exponent on each view's facing cosine when both see a vertex (1: blend by facing;
+    /// large: the better view's colour).
+    pub colour_view_sharpness: f32,
+    /// Viewer angles the colours are taken from: 1, the nominal angle only; k > 1, a k × k
+    /// grid over the scene's range (k made odd, so the nominal angle is on it), all weighted
+    /// alike, which trades colour at the nominal view for colour over the range (1).
+    pub colour_angles: usize,
+    /// The robust-range sweep (`mesh/range.rs`): elevations × azimuths over the scene's
+    /// ranges (5 × 5; made odd so the nominal view is on the grid), and the IoU both views
+    /// must reach for an angle to count as robust (0.9).
+    pub range_elevations: usize,
+    pub range_azimuths: usize,
+    pub range_min_iou: f32,
     /// Share of the triangles to keep by decimation, in (0, 1] (1: no decimation).
     pub decimate: f32,
     /// Largest surface deviation decimation may cause, in voxels (0.5).
@@ -48,6 +68,13 @@ impl Default for MeshConfig {
             taubin_lambda: 0.5,
             taubin_mu: -0.53,
             colour_inset: 0.75,
+            colour_from_views: true,
+            colour_depth_tolerance: 1.0,
+            colour_view_sharpness: 1.0,
+            colour_angles: 1,
+            range_elevations: 5,
+            range_azimuths: 5,
+            range_min_iou: 0.9,
             decimate: 1.0,
             decimate_max_error: 0.5,
             decimate_colour_weight: 1.0,
@@ -65,6 +92,9 @@ impl MeshConfig {
             ("mesh.taubin_lambda", self.taubin_lambda),
             ("mesh.taubin_mu", self.taubin_mu),
             ("mesh.colour_inset", self.colour_inset),
+            ("mesh.colour_depth_tolerance", self.colour_depth_tolerance),
+            ("mesh.colour_view_sharpness", self.colour_view_sharpness),
+            ("mesh.range_min_iou", self.range_min_iou),
             ("mesh.decimate", self.decimate),
             ("mesh.decimate_max_error", self.decimate_max_error),
             ("mesh.decimate_colour_weight", self.decimate_colour_weight),
@@ -72,6 +102,13 @@ impl MeshConfig {
         ConfigError::unit("mesh.iso", self.iso)?;
         ConfigError::unit("mesh.iso_lowest", self.iso_lowest)?;
         ConfigError::unit("mesh.fidelity_tolerance", self.fidelity_tolerance)?;
+        ConfigError::unit("mesh.range_min_iou", self.range_min_iou)?;
+        if self.range_elevations * self.range_azimuths > 441 {
+            return Err(ConfigError::rule(format!(
+                "mesh.range_elevations × mesh.range_azimuths: {} × {} angles is more than the sweep allows (441)",
+                self.range_elevations, self.range_azimuths
+            )));
+        }
         if self.iso_search && !(self.iso_step > 0.0 && self.iso_step <= 0.5) {
             return Err(ConfigError::rule(format!(
                 "mesh.iso_step: {} must lie in (0, 0.5] when mesh.iso_search is on",
@@ -82,6 +119,17 @@ impl MeshConfig {
             return Err(ConfigError::rule(format!(
                 "mesh.decimate: {} must lie in (0, 1] (the share of triangles to keep)",
                 self.decimate
+            )));
+        }
+        if self.colour_depth_tolerance < 0.0 || self.colour_view_sharpness < 1.0 {
+            return Err(ConfigError::rule(
+                "mesh.colour_depth_tolerance must not be negative and mesh.colour_view_sharpness must be at least 1",
+            ));
+        }
+        if self.colour_angles > 9 {
+            return Err(ConfigError::rule(format!(
+                "mesh.colour_angles: {} is more than the 9 × 9 grid allowed",
+                self.colour_angles
             )));
         }
         if self.decimate_max_error < 0.0 || self.decimate_colour_weight < 0.0 {

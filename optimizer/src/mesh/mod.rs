@@ -1,6 +1,7 @@
 //! From the final grid to the printed mesh: cavity filling and component labelling
 //! (`components`), `marching` cubes, Taubin `smoothing`, the colour `bake`,
-//! `decimate` and the mesh's printability figures (`mesh_stats`), joined in one step by
+//! colours from the pictures of the views that see each vertex (`view_colours`),
+//! the robust range over the viewer's angles (`range`), `decimate` and the mesh's printability figures (`mesh_stats`), joined in one step by
 //! [`printed_mesh`]; `fit` chooses the extraction level that keeps the designed silhouettes
 //! and measures the printed mesh the way `mia eval` does. [`MeshConfig`] holds the
 //! parameters of every step.
@@ -13,7 +14,9 @@ mod fit;
 mod marching;
 mod mesh_stats;
 mod printed;
+mod range;
 mod smoothing;
+mod view_colours;
 
 // What the rest of the crate uses: the mesh step, and the component labelling PAC and the
 // visual hull share.
@@ -23,3 +26,5 @@ pub use components::{
 pub use config::MeshConfig;
 pub use mesh_stats::MeshStats;
 pub use printed::{printed_mesh, MeshTargets, PrintedMesh};
+pub use range::{AngleIou, RobustRange};
+pub use view_colours::ViewColourReport;

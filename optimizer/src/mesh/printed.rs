@@ -7,6 +7,8 @@ use super::config::MeshConfig;
 use super::decimate::{decimate, DecimateReport, DecimateSettings};
 use super::fit::{fit_mesh, mesh_iou, IsoTrial};
 use super::mesh_stats::{mesh_stats, MeshStats};
+use super::range::{angle_grid, robust_range, RobustRange};
+use super::view_colours::{colour_from_views, ViewColourReport};
 use crate::error::DesignError;
 use crate::grid::GridGeometry;
 use crate::targets::Target;
@@ -33,6 +35,10 @@ pub struct PrintedMesh {
     pub iso_trials: Vec<IsoTrial>,
     /// Voxels above the extraction level emptied because they touch no part of the design.
     pub dropped_voxels: usize,
+    /// Where the vertex colours came from, when they came from the pictures.
+    pub view_colours: Option<ViewColourReport>,
+    /// The printed mesh's IoU over the scene's viewing range.
+    pub range: RobustRange,
     /// IoU of the printed mesh (after bake and decimation), direct then mirror, at the
     /// nominal angle against [`MeshTargets`].
     pub iou: [f32; 2],
@@ -67,6 +73,21 @@ pub fn printed_mesh(
         )));
     }
     bake_colours(&mut mesh, geom, occupancy, colour, cfg.colour_inset);
+    let view_colours = cfg.colour_from_views.then(|| {
+        let angles = if cfg.colour_angles <= 1 {
+            vec![against.nominal]
+        } else {
+            angle_grid(against.scene, (cfg.colour_angles, cfg.colour_angles)).2
+        };
+        colour_from_views(
+            &mut mesh,
+            against.scene,
+            &angles,
+            against.targets,
+            cfg.colour_depth_tolerance * geom.voxel,
+            cfg.colour_view_sharpness,
+        )
+    });
     mesh.validate()
         .map_err(|defect| DesignError::Mesh(defect.to_string()))?;
     let mut stats = mesh_stats(&mesh);
@@ -103,6 +124,13 @@ pub fn printed_mesh(
         ));
     }
     let iou = mesh_iou(against.scene, &mesh, &against.nominal, against.targets);
+    let range = robust_range(
+        against.scene,
+        &mesh,
+        against.targets,
+        (cfg.range_elevations, cfg.range_azimuths),
+        cfg.range_min_iou,
+    );
     Ok(PrintedMesh {
         mesh,
         stats,
@@ -111,6 +139,8 @@ pub fn printed_mesh(
         iso: fitted.iso,
         iso_trials: fitted.trials,
         dropped_voxels: fitted.dropped_voxels,
+        view_colours,
+        range,
         iou,
     })
 }

@@ -1,0 +1,58 @@
+//! The nominal view, measured on its own: the direct and mirror views at the centre of the
+//! scene's viewing range, path traced and scored. This SS is the one comparable with the
+//! paper's (which scores its designs at the view they were made for); the mean over sampled
+//! angles says how the illusion holds as the viewer moves. Bench records, `mia verify` and
+//! the reports show both side by side.
+
+use crate::eval::evaluate;
+use anyhow::Result;
+use optimizer::TargetConfig;
+use scenes::{centre_angle, Scene, TriangleMesh, ViewKind};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// SS and CS at the nominal view (means over the direct and mirror views, and per view).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NominalScores {
+    pub elevation_deg: f64,
+    pub azimuth_deg: f64,
+    pub ss: f64,
+    pub cs: Option<f64>,
+    pub ss_direct: f64,
+    pub ss_mirror: f64,
+}
+
+/// Renders `mesh` (read from `mesh_path`) at the nominal angle into `out_dir` with
+/// `settings` and scores it against the targets.
+pub fn render_and_score_nominal(
+    scene: &Scene,
+    mesh: &TriangleMesh,
+    mesh_path: &Path,
+    settings: &pathtracer::RenderSettings,
+    out_dir: &Path,
+    (front, mirror): (&Path, &Path),
+    targets: &TargetConfig,
+) -> Result<NominalScores> {
+    let angle = centre_angle(&scene.viewer);
+    pathtracer::render_scene_with_source(
+        scene,
+        mesh,
+        Some(mesh_path),
+        &[angle],
+        &[ViewKind::Direct, ViewKind::Mirror],
+        settings,
+        out_dir,
+        false,
+    )
+    .map_err(|e| anyhow::anyhow!("render of the nominal view: {e}"))?;
+    let ev = evaluate(out_dir, mesh_path, front, mirror, targets, None)?;
+    let view_ss = |name: &str| ev.per_view.get(name).map_or(0.0, |v| v.ss);
+    Ok(NominalScores {
+        elevation_deg: f64::from(angle.elevation_deg),
+        azimuth_deg: f64::from(angle.azimuth_deg),
+        ss: ev.ss,
+        cs: ev.cs,
+        ss_direct: view_ss("direct"),
+        ss_mirror: view_ss("mirror"),
+    })
+}
