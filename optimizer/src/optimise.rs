@@ -12,11 +12,11 @@ use crate::field::{BlockGrid, DensityParams, DesignField};
 use crate::grid::GridGeometry;
 use crate::live::LiveSet;
 use crate::losses::{
-    colour_tv, density_regularisers, pixel_losses, LossTerms, PixelGrad, PixelLossWeights,
-    RegWeights,
+    colour_tv, density_regularisers, pixel_losses, robust_weights, LossTerms, PixelGrad,
+    PixelLossWeights, RegWeights,
 };
 use crate::render::{
-    design_views, sample_batch, DesignView, MarchSettings, RayBatch, Volume, VolumeRenderer,
+    design_views, sample_batch_angles, DesignView, MarchSettings, RayBatch, Volume, VolumeRenderer,
 };
 use crate::schedule::{
     density_params, learning_rate, outside_weight, progress, smoothness_decay, sparsity_ramp,
@@ -63,9 +63,18 @@ impl Problem<'_> {
     /// The viewer angle of iteration `it`: uniform over the share `render.angle_spread` of
     /// the scene's ranges around their centre.
     pub fn angle(&self, it: usize) -> ViewerAngle {
+        self.angle_of(it, 0)
+    }
+
+    /// The `k`-th of iteration `it`'s `render.angles_per_iteration` angles (`k = 0` is
+    /// [`Problem::angle`]).
+    pub fn angle_of(&self, it: usize, k: usize) -> ViewerAngle {
         let v = &self.scene.viewer;
         let mut rng = ChaCha8Rng::seed_from_u64(
-            self.cfg.seed ^ 0xA5A5_0000_0000 ^ (it as u64).wrapping_mul(0xD1B5_4A32_D192_ED03),
+            self.cfg.seed
+                ^ 0xA5A5_0000_0000
+                ^ (it as u64).wrapping_mul(0xD1B5_4A32_D192_ED03)
+                ^ (k as u64).wrapping_mul(0x8CB9_2BA7_2F3D_8DD7),
         );
         let spread = self.cfg.render.angle_spread;
         let draw = |r: [f32; 2], u: f32| 0.5 * (r[0] + r[1]) + (u - 0.5) * spread * (r[1] - r[0]);
@@ -131,6 +140,10 @@ struct Workspace {
     dens: Vec<f32>,
     blocks: BlockGrid,
     batch: RayBatch,
+    /// The iteration's design views, one pair per angle.
+    views: Vec<[DesignView; 2]>,
+    /// The robust objective's weight of each angle.
+    angle_weight: Vec<f32>,
     renderer: VolumeRenderer,
     pgrads: Vec<PixelGrad>,
     grad: Vec<f32>,
@@ -311,10 +324,14 @@ fn render_and_backpropagate(
 ) -> LossTerms {
     let cfg = problem.cfg;
     let geom = problem.geom;
-    let angle = problem.angle(it);
-    let views = design_views(problem.scene, &angle, problem.width, problem.height);
-    sample_batch(
-        &views,
+    let angles = cfg.render.angles_per_iteration.max(1);
+    ws.views.clear();
+    ws.views.extend((0..angles).map(|k| {
+        let angle = problem.angle_of(it, k);
+        design_views(problem.scene, &angle, problem.width, problem.height)
+    }));
+    sample_batch_angles(
+        &ws.views,
         &geom,
         problem.spacing,
         cfg.render.rays_per_view,
@@ -333,7 +350,7 @@ fn render_and_backpropagate(
     let batch = &ws.batch;
     let pixels = ws.renderer.forward(&vols, batch, settings);
 
-    // Pixel losses per view.
+    // Pixel losses per view and angle, each angle weighted by the robust objective.
     let mut terms = LossTerms::default();
     ws.pgrads.resize(batch.len(), PixelGrad::default());
     let w = PixelLossWeights {
@@ -341,18 +358,34 @@ fn render_and_backpropagate(
         colour: plan.colour_weight,
         outside: outside_weight(cfg, it),
     };
+    angle_weights(
+        problem,
+        batch,
+        pixels,
+        cfg.render.robust_share,
+        &mut ws.angle_weight,
+    );
     for v in 0..2 {
-        let (s, e) = batch.ranges[v];
-        pixel_losses(
-            &problem.targets[v],
-            &batch.pixel[s..e],
-            &pixels[s..e],
-            &cfg.shape_loss,
-            &cfg.colour_loss,
-            w,
-            &mut terms,
-            &mut ws.pgrads[s..e],
-        );
+        for (k, &(s, e)) in batch.groups[v].iter().enumerate() {
+            // Each angle's losses are means over its rays; dividing by the number of angles
+            // keeps the total the mean over angles (as one angle's with K = 1).
+            let scale = ws.angle_weight[k] / angles as f32;
+            let wk = PixelLossWeights {
+                shape: w.shape * scale,
+                colour: w.colour * scale,
+                outside: w.outside,
+            };
+            pixel_losses(
+                &problem.targets[v],
+                &batch.pixel[s..e],
+                &pixels[s..e],
+                &cfg.shape_loss,
+                &cfg.colour_loss,
+                wk,
+                &mut terms,
+                &mut ws.pgrads[s..e],
+            );
+        }
     }
 
     let n = geom.n;
@@ -368,6 +401,40 @@ fn render_and_backpropagate(
     ws.renderer
         .scatter(&geom, &mut ws.grad, &mut ws.grad_colour, plan.move_colour);
     terms
+}
+
+/// The robust objective's weight of each of the batch's angles (see
+/// `RenderConfig::robust_share`): 1 each when `robust_share` is 0 or there is one angle.
+fn angle_weights(
+    problem: &Problem,
+    batch: &RayBatch,
+    pixels: &[crate::render::Pixel],
+    robust_share: f32,
+    out: &mut Vec<f32>,
+) {
+    let k = batch.groups[0].len();
+    if k < 2 || robust_share == 0.0 {
+        out.clear();
+        out.resize(k, 1.0);
+        return;
+    }
+    // Soft IoU of each angle, both views pooled.
+    let iou: Vec<f32> = (0..k)
+        .map(|a| {
+            let (mut inter, mut union) = (0.0f32, 0.0f32);
+            for v in 0..2 {
+                let (s, e) = batch.groups[v][a];
+                let mask = &problem.targets[v].mask;
+                for r in s..e {
+                    let (p, m) = (pixels[r].alpha, mask[batch.pixel[r] as usize]);
+                    inter += p * m;
+                    union += p + m - p * m;
+                }
+            }
+            inter / union.max(1e-6)
+        })
+        .collect();
+    robust_weights(&iou, robust_share, out);
 }
 
 /// The density's step: grid regularisers and IVP on the occupancy, the chain rule to the

@@ -1,11 +1,14 @@
 //! What the optimiser minimises: the `pixel` losses of a rendered batch against the
 //! targets (shape and colour, with their gradients), and the grid `regularisers` on the
-//! density and colour fields; each with its configuration.
+//! density and colour fields; the `robust` objective's weights over several viewer angles;
+//! each with its configuration.
 
 mod config;
 mod pixel;
 mod regularisers;
+mod robust;
 
 pub use config::{ColourLossConfig, ShapeLossConfig};
 pub use pixel::{pixel_losses, LossTerms, PixelGrad, PixelLossWeights};
 pub use regularisers::{colour_tv, density_regularisers, RegValues, RegWeights, RegulariserConfig};
+pub use robust::robust_weights;

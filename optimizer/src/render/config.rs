@@ -23,13 +23,20 @@ pub struct RenderConfig {
     pub skip_density: f32,
     /// Side in voxels of the occupancy blocks used for skipping (default 4).
     pub block_size: usize,
-    /// Share of the scene's viewer ranges the per-iteration angle is drawn from, centred on
-    /// the nominal angle (0.3; 1: the whole range; 0: the nominal angle only, as the paper's
-    /// fixed views). 0.3 rather than 1 because measured over the whole range a design trained
-    /// on the whole range holds worse, not better, once strokes are thin: at 64³ and SS over
-    /// 6 sampled angles, a CJK pair scores 0.686 with 0.3, 0.654 with 0, 0.357 with 1; Latin
-    /// 0.817 / 0.801 (0.3 / 1), emoji 0.655 / 0.649, digits 0.911 / 0.915.
+    /// Share of the scene's viewer ranges the per-iteration angles are drawn from, centred
+    /// on the nominal angle (0.3; 1: the whole range; 0: the nominal angle only, as the
+    /// paper's fixed views). The trade-off, measured at 64³ on five generated pairs
+    /// (PERFORMANCE.md, "Robust over the viewing range"): path-traced SS at the nominal view
+    /// 0.890 with 0.3 and 0.852 with 1, over the range 0.795 and 0.814, NL 0.074 and 0.024.
     pub angle_spread: f32,
+    /// Viewer angles per iteration (1): the batch's rays are shared among them, so an
+    /// iteration costs the same. With more than one, `robust_share` can protect the worst.
+    pub angles_per_iteration: usize,
+    /// Robust objective over the iteration's angles (0). The angles are ranked by their
+    /// soft IoU; each of the worst quarter (q = ⌈K/4⌉ angles) weighs (1 − r) + r·K/q and
+    /// every other 1 − r (r = robust_share), so the weights average 1: 0 is the plain mean
+    /// over the angles, 1 trains on the worst quarter only.
+    pub robust_share: f32,
     /// Jitter each training ray's first point within one step (stratified sampling along the
     /// ray, which removes banding); renders for previews and metrics never jitter.
     pub jitter: bool,
@@ -45,6 +52,8 @@ impl Default for RenderConfig {
             skip_density: 1e-4,
             block_size: 4,
             angle_spread: 0.3,
+            angles_per_iteration: 1,
+            robust_share: 0.0,
             jitter: true,
         }
     }
@@ -59,8 +68,16 @@ impl RenderConfig {
             ),
             ("render.skip_density", self.skip_density),
             ("render.angle_spread", self.angle_spread),
+            ("render.robust_share", self.robust_share),
         ])?;
         ConfigError::unit("render.angle_spread", self.angle_spread)?;
+        ConfigError::unit("render.robust_share", self.robust_share)?;
+        if !(1..=16).contains(&self.angles_per_iteration) {
+            return Err(ConfigError::rule(format!(
+                "render.angles_per_iteration: {} must lie in 1..=16",
+                self.angles_per_iteration
+            )));
+        }
         if self.rays_per_view == 0 {
             return Err(ConfigError::rule(
                 "render.rays_per_view: must be at least 1",

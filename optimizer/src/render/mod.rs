@@ -14,8 +14,8 @@ mod volume_renderer;
 pub use config::RenderConfig;
 pub use gradients::{GradBuckets, PointGrad};
 pub use ray_sampler::{
-    design_views, full_image, ray_points, sample_batch, strata_side, DesignView, RayBatch,
-    RayPoints, DIRECT, MIRROR,
+    design_views, full_image, ray_points, sample_batch, sample_batch_angles, strata_side,
+    DesignView, RayBatch, RayPoints, DIRECT, MIRROR,
 };
 pub use raymarcher::{backward, forward, stencil, MarchSettings, Pixel, Point, Stencil, Volume};
 pub use render_view::{mask_metrics, render_view};

@@ -126,6 +126,9 @@ pub struct RayBatch {
     pub points: Vec<RayPoints>,
     /// Rays of view v are `ranges[v].0 .. ranges[v].1`.
     pub ranges: [(usize, usize); 2],
+    /// Rays of view v at the batch's k-th viewer angle are `groups[v][k].0 .. .1` (one group
+    /// per view when the batch has one angle).
+    pub groups: [Vec<(usize, usize)>; 2],
 }
 
 impl RayBatch {
@@ -141,6 +144,9 @@ impl RayBatch {
         self.pixel.clear();
         self.view.clear();
         self.points.clear();
+        for g in &mut self.groups {
+            g.clear();
+        }
     }
 }
 
@@ -162,25 +168,57 @@ pub fn sample_batch(
     iter: usize,
     out: &mut RayBatch,
 ) {
+    sample_batch_angles(
+        std::slice::from_ref(views),
+        geom,
+        spacing,
+        rays_per_view,
+        jitter,
+        seed,
+        iter,
+        out,
+    );
+}
+
+/// [`sample_batch`] over several viewer angles (`views[k]` are the direct and mirror views
+/// at the k-th): each angle gets `rays_per_view / views.len()` rays per view, stratified on
+/// its own, so the batch costs the same whatever the number of angles. With one angle it
+/// draws exactly what [`sample_batch`] draws.
+#[allow(clippy::too_many_arguments)]
+pub fn sample_batch_angles(
+    views: &[[DesignView; 2]],
+    geom: &GridGeometry,
+    spacing: f32,
+    rays_per_view: usize,
+    jitter: bool,
+    seed: u64,
+    iter: usize,
+    out: &mut RayBatch,
+) {
     out.clear();
-    let side = strata_side(rays_per_view);
+    let side = strata_side(rays_per_view.div_ceil(views.len().max(1)));
     let mut rng =
         ChaCha8Rng::seed_from_u64(seed ^ (iter as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    for (v, view) in views.iter().enumerate() {
+    for v in 0..2 {
         let start = out.len();
-        let (w, h) = (view.camera.width as f32, view.camera.height as f32);
-        for j in 0..side {
-            for i in 0..side {
-                let px = (i as f32 + rng.random::<f32>()) / side as f32 * w;
-                let py = (j as f32 + rng.random::<f32>()) / side as f32 * h;
-                let offset = if jitter { rng.random::<f32>() } else { 0.5 };
-                let pxi = (px as u32).min(view.camera.width - 1);
-                let pyi = (py as u32).min(view.camera.height - 1);
-                let ray = view.ray(px, py);
-                out.pixel.push(pyi * view.camera.width + pxi);
-                out.view.push(v as u8);
-                out.points.push(ray_points(geom, &ray, spacing, offset));
+        for at_angle in views {
+            let view = &at_angle[v];
+            let group_start = out.len();
+            let (w, h) = (view.camera.width as f32, view.camera.height as f32);
+            for j in 0..side {
+                for i in 0..side {
+                    let px = (i as f32 + rng.random::<f32>()) / side as f32 * w;
+                    let py = (j as f32 + rng.random::<f32>()) / side as f32 * h;
+                    let offset = if jitter { rng.random::<f32>() } else { 0.5 };
+                    let pxi = (px as u32).min(view.camera.width - 1);
+                    let pyi = (py as u32).min(view.camera.height - 1);
+                    let ray = view.ray(px, py);
+                    out.pixel.push(pyi * view.camera.width + pxi);
+                    out.view.push(v as u8);
+                    out.points.push(ray_points(geom, &ray, spacing, offset));
+                }
             }
+            out.groups[v].push((group_start, out.len()));
         }
         out.ranges[v] = (start, out.len());
     }
