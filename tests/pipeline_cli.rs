@@ -180,7 +180,7 @@ fn resume_skips_finished_jobs_and_shards_merge_to_the_same_records() {
     assert_eq!(records(&full.join("results.jsonl")).len(), 4);
 
     let sharded = dir.path().join("sharded");
-    for s in ["0/2", "1/2"] {
+    for s in ["1/2", "2/2"] {
         ok(&mia(&[
             "--quiet",
             "bench",
@@ -207,16 +207,22 @@ fn resume_skips_finished_jobs_and_shards_merge_to_the_same_records() {
     b.sort();
     assert_eq!(a, b, "shards + merge must give the records of one run");
     assert!(sharded.join("tables.md").exists());
-    let bad = mia(&[
-        "bench",
-        "--suite",
-        p(&suite),
-        "--out",
-        p(&sharded),
-        "--shard",
-        "2/2",
-    ]);
-    assert_eq!(bad.status.code(), Some(1));
+    // Shards are numbered 1..n like Slurm array task ids; the old 0-based form is refused
+    // with a message saying so.
+    for (bad_shard, says) in [("0/2", "numbered 1..2"), ("3/2", "1 ≤ i ≤ n")] {
+        let bad = mia(&[
+            "bench",
+            "--suite",
+            p(&suite),
+            "--out",
+            p(&sharded),
+            "--shard",
+            bad_shard,
+        ]);
+        assert_eq!(bad.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&bad.stderr);
+        assert!(err.contains(says), "{err}");
+    }
 }
 
 #[test]

@@ -40,8 +40,8 @@ pub use printability::{
     printability, printability_with, thinnest_wall_m, wall_thickness_samples, PrintabilityConfig,
 };
 pub use results::{
-    append_result, finished, load_results, merge_results, read_results_jsonl, write_results,
-    BenchRecord, Printability, ViewMetrics,
+    append_result, finished, join_loaded, join_results, last_per_job, load_results, merge_results,
+    put_result, read_results_jsonl, write_results, BenchRecord, Printability, ViewMetrics,
 };
 pub use sl::{smooth_level, smooth_level_of, SmoothLevel};
 pub use ss::{mask_above, mask_counts, shape_score, MaskCounts};

@@ -6,9 +6,9 @@
 
 use crate::error::MetricsError;
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, HashSet};
+use std::collections::{HashMap, HashSet};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Printability of one mesh (DESIGN.md §6), reported beside the four metrics.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -84,6 +84,10 @@ pub struct BenchRecord {
     /// Wall time of the design, seconds, and its peak resident memory, bytes.
     pub time_s: f64,
     pub peak_rss_bytes: u64,
+    /// Wall time of the whole job (design, path tracing and evaluation), seconds: what a
+    /// batch task must be given per job. 0 in records of older versions.
+    #[serde(default)]
+    pub wall_s: f64,
     pub printability: Printability,
     /// Per view and sampled angle.
     pub views: Vec<ViewMetrics>,
@@ -91,6 +95,11 @@ pub struct BenchRecord {
     /// `preview_*.png`, `design.ply` in the first; `render.json` and the renders in the second.
     pub design_dir: String,
     pub render_dir: String,
+    /// The `mia` build that produced the record: `git rev-parse HEAD` at build time, with
+    /// `-dirty` for local changes; empty when unknown (older records, builds outside git).
+    /// Merge refuses to join records of different commits.
+    #[serde(default)]
+    pub commit: String,
     /// Set when the run failed; the metrics are then meaningless and tables skip the record.
     #[serde(default)]
     pub error: Option<String>,
@@ -125,12 +134,66 @@ pub fn read_results_jsonl(path: &Path) -> Result<Vec<BenchRecord>, MetricsError>
     Ok(records)
 }
 
-/// Reads every complete record, as [`read_results_jsonl`]; a missing file has none.
+/// Reads every complete record, as [`read_results_jsonl`], one per (pair, config): when a
+/// file holds a job twice (written by an older `mia` whose `--resume` appended the rerun of a
+/// failed job), the later record wins. A missing file has none.
 pub fn load_results(path: &Path) -> Result<Vec<BenchRecord>, MetricsError> {
     if !path.exists() {
         return Ok(Vec::new());
     }
-    read_results_jsonl(path)
+    Ok(last_per_job(read_results_jsonl(path)?))
+}
+
+/// One record per (pair, config): the last one of each, at the place of the first.
+pub fn last_per_job(records: Vec<BenchRecord>) -> Vec<BenchRecord> {
+    let mut slot: HashMap<(String, String), usize> = HashMap::new();
+    let mut out: Vec<BenchRecord> = Vec::with_capacity(records.len());
+    for r in records {
+        match slot.get(&r.key()) {
+            Some(&i) => out[i] = r,
+            None => {
+                slot.insert(r.key(), out.len());
+                out.push(r);
+            }
+        }
+    }
+    out
+}
+
+impl BenchRecord {
+    /// The job of the record: (pair id, config).
+    pub fn key(&self) -> (String, String) {
+        (self.pair_id.clone(), self.config.clone())
+    }
+
+    /// What must agree between records that are merged into one results file: the suite,
+    /// its grid and seed, and the build.
+    fn run_identity(&self) -> String {
+        let commit = if self.commit.is_empty() {
+            "unknown"
+        } else {
+            &self.commit
+        };
+        format!(
+            "suite `{}` (grid {}, seed {}), commit {commit}",
+            self.suite, self.grid, self.seed
+        )
+    }
+}
+
+/// Writes `record` into the results file at `path`: appended as a new line when its job is
+/// not in the file yet; otherwise the file is rewritten atomically with the new record in
+/// place of the old one (a resumed run replacing the error record of a failed job), so the
+/// file holds one record per job at every moment.
+pub fn put_result(path: &Path, record: &BenchRecord) -> Result<(), MetricsError> {
+    let mut records = load_results(path)?;
+    match records.iter().position(|r| r.key() == record.key()) {
+        None => append_result(path, record),
+        Some(i) => {
+            records[i] = record.clone();
+            write_results(path, &records)
+        }
+    }
 }
 
 /// Keys (pair id, config) of the records that finished without error.
@@ -174,10 +237,13 @@ pub fn append_result(path: &Path, record: &BenchRecord) -> Result<(), MetricsErr
     Ok(())
 }
 
-/// Joins result files (for example one per shard), keeping the last record of each
-/// (pair, config), and writes them atomically to `out`.
-pub fn merge_results(inputs: &[&Path], out: &Path) -> Result<Vec<BenchRecord>, MetricsError> {
-    let mut by_key: BTreeMap<(String, String), BenchRecord> = BTreeMap::new();
+/// Reads result files (for example one per shard) and joins them, keeping the last record
+/// of each (pair, config), sorted by (pair, config). Every record must come from the same
+/// run (suite, grid, seed and commit: [`BenchRecord`]); otherwise the error names both files
+/// and what differs. Values are kept exactly (serde_json's `float_roundtrip` parses every
+/// float back to the same bits that were written).
+pub fn join_results(inputs: &[&Path]) -> Result<Vec<BenchRecord>, MetricsError> {
+    let mut loaded = Vec::with_capacity(inputs.len());
     for p in inputs {
         if !p.exists() {
             return Err(MetricsError::File {
@@ -185,11 +251,48 @@ pub fn merge_results(inputs: &[&Path], out: &Path) -> Result<Vec<BenchRecord>, M
                 message: "no such results file".into(),
             });
         }
-        for r in load_results(p)? {
-            by_key.insert((r.pair_id.clone(), r.config.clone()), r);
+        loaded.push((p.to_path_buf(), load_results(p)?));
+    }
+    join_loaded(loaded)
+}
+
+/// [`join_results`] of records already read, each list with the file it came from (named in
+/// the error when runs differ).
+pub fn join_loaded(
+    sources: Vec<(PathBuf, Vec<BenchRecord>)>,
+) -> Result<Vec<BenchRecord>, MetricsError> {
+    let mut first: Option<(PathBuf, String)> = None;
+    let mut all = Vec::new();
+    for (p, records) in sources {
+        for r in records {
+            let id = r.run_identity();
+            match &first {
+                None => first = Some((p.clone(), id)),
+                Some((f, want)) if *want != id => {
+                    return Err(MetricsError::File {
+                        path: p,
+                        message: format!(
+                            "record {} / {} is from {id}, but {} holds {want}: merge only the \
+                             shards of one run (same suite file and the same mia build)",
+                            r.pair_id,
+                            r.config,
+                            f.display()
+                        ),
+                    });
+                }
+                Some(_) => {}
+            }
+            all.push(r);
         }
     }
-    let records: Vec<BenchRecord> = by_key.into_values().collect();
+    let mut records = last_per_job(all);
+    records.sort_by_key(|r| r.key());
+    Ok(records)
+}
+
+/// [`join_results`], then writes the joined records atomically to `out`.
+pub fn merge_results(inputs: &[&Path], out: &Path) -> Result<Vec<BenchRecord>, MetricsError> {
+    let records = join_results(inputs)?;
     write_results(out, &records)?;
     Ok(records)
 }
@@ -231,10 +334,12 @@ mod tests {
             design_cs: None,
             time_s: 1.0,
             peak_rss_bytes: 1,
+            wall_s: 2.0,
             printability: Printability::default(),
             views: vec![],
             design_dir: String::new(),
             render_dir: String::new(),
+            commit: "abc".into(),
             error: None,
         }
     }
@@ -281,5 +386,74 @@ mod tests {
         assert_eq!(finished(&merged).len(), 2);
         let e = merge_results(&[&dir.path().join("none.jsonl")], &out).unwrap_err();
         assert!(e.to_string().contains("no such results file"), "{e}");
+    }
+
+    #[test]
+    fn merge_keeps_every_float_bit_exact() {
+        // 0.009519560284026389 is written so by serde_json (shortest round trip) but read back
+        // one ULP off by its default float parser: merge used to rewrite it as ...387.
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.jsonl");
+        let mut r = record(0, "Full");
+        r.ss = 0.009519560284026389;
+        r.time_s = 7372376.6175152715;
+        r.cs = Some(2.1073947491912492e-7);
+        append_result(&a, &r).unwrap();
+        let written = std::fs::read_to_string(&a).unwrap();
+        let out = dir.path().join("out.jsonl");
+        let merged = merge_results(&[&a], &out).unwrap();
+        assert_eq!(merged[0].ss.to_bits(), r.ss.to_bits());
+        assert_eq!(merged[0].time_s.to_bits(), r.time_s.to_bits());
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), written);
+    }
+
+    #[test]
+    fn put_result_replaces_the_record_of_a_rerun_job() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.jsonl");
+        let mut failed = record(0, "Full");
+        failed.error = Some("design: disk full".into());
+        put_result(&a, &failed).unwrap();
+        put_result(&a, &record(1, "Full")).unwrap();
+        put_result(&a, &record(0, "Full")).unwrap();
+        let back = read_results_jsonl(&a).unwrap();
+        assert_eq!(back, vec![record(0, "Full"), record(1, "Full")]);
+        // A file from an older mia holding a job twice reads as one record, the later.
+        let twice = format!(
+            "{}\n{}\n",
+            serde_json::to_string(&failed).unwrap(),
+            serde_json::to_string(&record(0, "Full")).unwrap()
+        );
+        std::fs::write(&a, twice).unwrap();
+        assert_eq!(load_results(&a).unwrap(), vec![record(0, "Full")]);
+    }
+
+    #[test]
+    fn join_refuses_records_of_another_suite_or_commit() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.jsonl");
+        let b = dir.path().join("b.jsonl");
+        append_result(&a, &record(0, "Full")).unwrap();
+        let mut other = record(1, "Full");
+        other.commit = "def".into();
+        append_result(&b, &other).unwrap();
+        let e = join_results(&[&a, &b]).unwrap_err().to_string();
+        assert!(
+            e.contains("b.jsonl") && e.contains("commit def") && e.contains("commit abc"),
+            "{e}"
+        );
+        let mut other = record(1, "Full");
+        other.suite = "nightly".into();
+        std::fs::remove_file(&b).unwrap();
+        append_result(&b, &other).unwrap();
+        let e = join_results(&[&a, &b]).unwrap_err().to_string();
+        assert!(e.contains("suite `nightly`"), "{e}");
+        // The same run joins, and joining again gives the same records (idempotent).
+        std::fs::remove_file(&b).unwrap();
+        append_result(&b, &record(1, "Full")).unwrap();
+        let once = join_results(&[&a, &b]).unwrap();
+        let out = dir.path().join("out.jsonl");
+        write_results(&out, &once).unwrap();
+        assert_eq!(join_results(&[&out, &a, &b]).unwrap(), once);
     }
 }

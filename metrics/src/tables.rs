@@ -255,10 +255,12 @@ mod tests {
             design_cs: None,
             time_s: 10.0 + pair as f64,
             peak_rss_bytes: 500_000_000 + 1_000_000 * pair as u64,
+            wall_s: 0.0,
             printability: Printability::default(),
             views: Vec::new(),
             design_dir: String::new(),
             render_dir: String::new(),
+            commit: String::new(),
             error: None,
         }
     }

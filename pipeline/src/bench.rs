@@ -3,6 +3,7 @@
 //! paper's tables (`tables.md`, `tables.json`).
 
 use crate::eval::{evaluate, DesignFacts};
+use crate::shards::{RunPlan, Shard};
 use crate::suite::{jobs, Job, PairSpec, Suite};
 use anyhow::{Context, Result};
 use metrics::BenchRecord;
@@ -51,7 +52,7 @@ pub fn config_slug(label: &str) -> String {
 pub struct BenchOptions {
     pub suite: PathBuf,
     pub out_dir: PathBuf,
-    pub shard: Option<(usize, usize)>,
+    pub shard: Option<Shard>,
     pub resume: bool,
     pub progress: bool,
 }
@@ -66,8 +67,11 @@ pub struct BenchSummary {
 }
 
 /// The pairs of a suite: its explicit `[[pairs]]` (paths resolved against the suite file)
-/// and, with a `[dataset]`, a generated set in `out_dir/dataset`.
-pub fn suite_pairs(suite: &Suite, out_dir: &Path) -> Result<Vec<PairSpec>> {
+/// and, with a `[dataset]`, a generated set in `out_dir/dataset`. With `reuse_dataset` (a
+/// shard, or the Slurm submitter preparing its tasks) a set already generated there with the
+/// suite's count and seed is read from its manifest rather than written again, so the shards
+/// of one run do not write the same files.
+pub fn suite_pairs(suite: &Suite, out_dir: &Path, reuse_dataset: bool) -> Result<Vec<PairSpec>> {
     let mut pairs: Vec<PairSpec> = suite
         .pairs
         .iter()
@@ -79,8 +83,15 @@ pub fn suite_pairs(suite: &Suite, out_dir: &Path) -> Result<Vec<PairSpec>> {
         .collect();
     if let Some(d) = &suite.dataset {
         let dir = out_dir.join("dataset");
-        let manifest = dataset::generate(&dir, d.count, d.seed)
-            .map_err(|e| anyhow::anyhow!("{}: dataset: {e}", suite.source.display()))?;
+        let existing = reuse_dataset
+            .then(|| dataset::Manifest::load(&dir.join("manifest.json")).ok())
+            .flatten()
+            .filter(|m| m.count == d.count && m.seed == d.seed);
+        let manifest = match existing {
+            Some(m) => m,
+            None => dataset::generate(&dir, d.count, d.seed)
+                .map_err(|e| anyhow::anyhow!("{}: dataset: {e}", suite.source.display()))?,
+        };
         for w in &manifest.warnings {
             eprintln!("warning: {w}");
         }
@@ -107,10 +118,11 @@ pub fn suite_pairs(suite: &Suite, out_dir: &Path) -> Result<Vec<PairSpec>> {
     Ok(pairs)
 }
 
-fn results_path(out_dir: &Path, shard: Option<(usize, usize)>) -> PathBuf {
+/// The results file of a run or of one shard.
+pub fn results_path(out_dir: &Path, shard: Option<Shard>) -> PathBuf {
     match shard {
         None => out_dir.join("results.jsonl"),
-        Some((i, n)) => out_dir.join(format!("results-shard-{i}-of-{n}.jsonl")),
+        Some(s) => out_dir.join(s.file_name()),
     }
 }
 
@@ -144,12 +156,15 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
         design_cs: None,
         time_s: 0.0,
         peak_rss_bytes: 0,
+        wall_s: 0.0,
         printability: Default::default(),
         views: Vec::new(),
         design_dir: design_rel.display().to_string(),
         render_dir: render_rel.display().to_string(),
+        commit: crate::BUILD_COMMIT.to_string(),
         error: None,
     };
+    let started = Instant::now();
     let result = (|| -> Result<()> {
         let config = design_config_for(&job.config, suite.grid, suite.iters, suite.seed)?;
         record.method = config.method.name().to_string();
@@ -221,6 +236,7 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
     if let Err(e) = result {
         record.error = Some(format!("{e:#}"));
     }
+    record.wall_s = started.elapsed().as_secs_f64();
     record
 }
 
@@ -248,25 +264,10 @@ pub fn run_suite(suite: &Suite, scene: &Scene, opts: &BenchOptions) -> Result<Be
             results.display()
         );
     }
-    let pairs = suite_pairs(suite, &opts.out_dir)?;
+    let pairs = suite_pairs(suite, &opts.out_dir, opts.shard.is_some())?;
     let all = jobs(&pairs, &suite.configs, opts.shard);
     let done = metrics::finished(&metrics::load_results(&results)?);
-    crate::write_json_atomic(
-        &opts.out_dir.join("suite.json"),
-        &serde_json::json!({
-            "suite": suite.display_name(),
-            "file": suite.source,
-            "scene": scene_path,
-            "grid": suite.grid,
-            "iters": suite.iters,
-            "angles": suite.angles,
-            "spp": suite.spp,
-            "render_size": suite.render_size,
-            "seed": suite.seed,
-            "configs": suite.configs,
-            "pairs": pairs.iter().map(|p| serde_json::json!({"id": p.id, "category": p.category, "front": p.front, "mirror": p.mirror})).collect::<Vec<_>>(),
-        }),
-    )?;
+    RunPlan::new(suite, &scene_path, &pairs).save(&opts.out_dir)?;
     let bar = crate::progress_bar(opts.progress, all.len() as u64, "bench");
     let (mut ran, mut skipped, mut failed) = (0, 0, 0);
     let t0 = Instant::now();
@@ -282,7 +283,8 @@ pub fn run_suite(suite: &Suite, scene: &Scene, opts: &BenchOptions) -> Result<Be
             failed += 1;
             bar.suspend(|| eprintln!("warning: {} / {}: {e}", job.pair.id, job.config));
         }
-        metrics::append_result(&results, &record)?;
+        // A rerun of a failed job replaces its error record: one record per job.
+        metrics::put_result(&results, &record)?;
         ran += 1;
         bar.inc(1);
     }
@@ -317,32 +319,4 @@ pub fn write_tables(out_dir: &Path, records: &[BenchRecord]) -> Result<PathBuf> 
     scenes::atomic::write_bytes(&md, tables.to_markdown().as_bytes())?;
     crate::write_json_atomic(&out_dir.join("tables.json"), &tables)?;
     Ok(md)
-}
-
-/// `mia bench merge BDIR`: joins `results-shard-*.jsonl` (and any existing results.jsonl)
-/// into results.jsonl and writes the tables.
-pub fn merge_shards(out_dir: &Path) -> Result<(PathBuf, usize)> {
-    let mut inputs: Vec<PathBuf> = std::fs::read_dir(out_dir)
-        .with_context(|| format!("{}: cannot list the bench folder", out_dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("results-shard-") && n.ends_with(".jsonl"))
-        })
-        .collect();
-    inputs.sort();
-    anyhow::ensure!(
-        !inputs.is_empty(),
-        "{}: no results-shard-*.jsonl to merge",
-        out_dir.display()
-    );
-    let out = out_dir.join("results.jsonl");
-    if out.exists() {
-        inputs.insert(0, out.clone());
-    }
-    let refs: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
-    let records = metrics::merge_results(&refs, &out)?;
-    write_tables(out_dir, &records)?;
-    Ok((out, records.len()))
 }

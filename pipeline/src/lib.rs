@@ -7,8 +7,15 @@ pub mod bench;
 pub mod demo;
 pub mod eval;
 pub mod nightly;
+pub mod shards;
+pub mod slurm;
 pub mod suite;
 pub mod verify;
+
+/// The source tree this build was made from: `git rev-parse HEAD` with `-dirty` when tracked
+/// files had local changes, empty outside git (see `build.rs`). Recorded in every bench
+/// record so that merge can refuse records of different builds.
+pub const BUILD_COMMIT: &str = env!("MIA_BUILD_COMMIT");
 
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;

@@ -1,6 +1,7 @@
 //! Benchmark suites: which image pairs, which configs, and the design and render settings,
 //! read from a TOML file (`scenes/suites/*.toml`).
 
+use crate::shards::Shard;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -187,8 +188,8 @@ impl Job {
 }
 
 /// Every job of the suite in a fixed order (pairs as listed, configs as listed), then the
-/// share of shard `i` of `n`: the jobs whose position is `i` modulo `n`.
-pub fn jobs(pairs: &[PairSpec], configs: &[String], shard: Option<(usize, usize)>) -> Vec<Job> {
+/// share of shard `i` of `n` (1-based): the jobs whose position is `i − 1` modulo `n`.
+pub fn jobs(pairs: &[PairSpec], configs: &[String], shard: Option<Shard>) -> Vec<Job> {
     let all = pairs.iter().flat_map(|p| {
         configs.iter().map(move |c| Job {
             pair: p.clone(),
@@ -197,31 +198,12 @@ pub fn jobs(pairs: &[PairSpec], configs: &[String], shard: Option<(usize, usize)
     });
     match shard {
         None => all.collect(),
-        Some((i, n)) => all
+        Some(s) => all
             .enumerate()
-            .filter(|(k, _)| k % n == i)
+            .filter(|(k, _)| k % s.count == s.index - 1)
             .map(|(_, j)| j)
             .collect(),
     }
-}
-
-/// Parses `i/n` with 0 ≤ i < n.
-pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (a, b) = s
-        .split_once('/')
-        .ok_or_else(|| format!("--shard `{s}`: expected i/n, for example 0/4"))?;
-    let i: usize = a
-        .trim()
-        .parse()
-        .map_err(|_| format!("--shard `{s}`: `{a}` is not a number"))?;
-    let n: usize = b
-        .trim()
-        .parse()
-        .map_err(|_| format!("--shard `{s}`: `{b}` is not a number"))?;
-    if n == 0 || i >= n {
-        return Err(format!("--shard `{s}`: need 0 ≤ i < n"));
-    }
-    Ok((i, n))
 }
 
 #[cfg(test)]
@@ -244,26 +226,18 @@ mod tests {
         let configs = default_configs();
         let all = jobs(&pairs(5), &configs, None);
         assert_eq!(all.len(), 40);
-        let mut union: Vec<_> = (0..3)
-            .flat_map(|i| jobs(&pairs(5), &configs, Some((i, 3))))
+        let shard = |index| Some(Shard { index, count: 3 });
+        let mut union: Vec<_> = (1..=3)
+            .flat_map(|i| jobs(&pairs(5), &configs, shard(i)))
             .map(|j| j.key())
             .collect();
         union.sort();
         let mut keys: Vec<_> = all.iter().map(|j| j.key()).collect();
         keys.sort();
         assert_eq!(union, keys);
-        assert_eq!(
-            jobs(&pairs(5), &configs, Some((1, 3))),
-            jobs(&pairs(5), &configs, Some((1, 3)))
-        );
-    }
-
-    #[test]
-    fn shard_syntax() {
-        assert_eq!(parse_shard("2/5"), Ok((2, 5)));
-        assert!(parse_shard("5/5").is_err());
-        assert!(parse_shard("x").is_err());
-        assert!(parse_shard("1/0").is_err());
+        // Shard 1 starts with the first job, as shard 0 of the 0-based numbering did.
+        assert_eq!(jobs(&pairs(5), &configs, shard(1))[0], all[0]);
+        assert_eq!(jobs(&pairs(5), &configs, shard(3))[0], all[2]);
     }
 
     #[test]

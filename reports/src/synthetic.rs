@@ -236,6 +236,7 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
                 design_cs: None,
                 time_s: 1.5 + k as f64 + 0.1 * p as f64,
                 peak_rss_bytes: 50_000_000 + 1_000_000 * k as u64,
+                wall_s: 0.0,
                 printability: Printability {
                     components: if k == 1 { 2 } else { 1 },
                     watertight: k != 2,
@@ -252,6 +253,7 @@ pub fn write_bench(dir: &Path, spec: &SyntheticBench) -> Result<Vec<BenchRecord>
                 views,
                 design_dir,
                 render_dir,
+                commit: String::new(),
                 error: None,
             });
         }
