@@ -161,7 +161,11 @@ fn say(opts: &SlurmOptions, msg: &str) {
 
 /// Runs `mia bench --slurm` (see the module docs).
 pub fn run_slurm(opts: &SlurmOptions) -> Result<SlurmOutcome> {
-    let suite = Suite::load(&opts.suite)?;
+    // The tasks get absolute paths; the plan made here must be the one they make (pair paths
+    // are resolved against the suite file and the bench folder), or each task would rewrite
+    // suite.json.
+    let suite_abs = absolute(&opts.suite)?;
+    let suite = Suite::load(&suite_abs)?;
     let scene = suite.resolve(&suite.scene);
     anyhow::ensure!(
         opts.tasks != Some(0),
@@ -178,18 +182,24 @@ pub fn run_slurm(opts: &SlurmOptions) -> Result<SlurmOutcome> {
             );
         }
     }
-    let plan = if opts.dry_run {
-        dry_plan(&suite, &scene)
+    let (plan, out_abs) = if opts.dry_run {
+        let out_abs = if opts.out_dir.exists() {
+            absolute(&opts.out_dir)?
+        } else {
+            std::env::current_dir()?.join(&opts.out_dir)
+        };
+        (dry_plan(&suite, &scene), out_abs)
     } else {
         std::fs::create_dir_all(slurm_dir(&opts.out_dir).join("logs")).with_context(|| {
             format!("{}: cannot create the bench folder", opts.out_dir.display())
         })?;
+        let out_abs = absolute(&opts.out_dir)?;
         // Prepared once here, so that the tasks read the dataset and plan and write only
         // their own shard files.
-        let pairs = suite_pairs(&suite, &opts.out_dir, true)?;
+        let pairs = suite_pairs(&suite, &out_abs, true)?;
         let plan = RunPlan::new(&suite, &scene, &pairs);
-        plan.save(&opts.out_dir)?;
-        plan
+        plan.save(&out_abs)?;
+        (plan, out_abs)
     };
     let jobs = plan.all_jobs().len();
     let tasks = match (&previous, opts.tasks) {
@@ -219,16 +229,11 @@ pub fn run_slurm(opts: &SlurmOptions) -> Result<SlurmOutcome> {
         resources.time.get_or_insert_with(|| e.time_limit.clone());
         resources.mem.get_or_insert_with(|| e.mem_limit.clone());
     }
-    let out_abs = if opts.dry_run && !opts.out_dir.exists() {
-        std::env::current_dir()?.join(&opts.out_dir)
-    } else {
-        absolute(&opts.out_dir)?
-    };
     let script_path = slurm_dir(&opts.out_dir).join("array.sbatch");
     let script = ArrayScript {
         job_name: suite.display_name(),
         mia: opts.mia.clone(),
-        suite: absolute(&opts.suite)?,
+        suite: suite_abs,
         out_dir: out_abs,
         tasks,
         resources,
