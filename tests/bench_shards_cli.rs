@@ -220,6 +220,37 @@ fn merge_names_missing_shards_joins_folders_and_keeps_values_exact() {
         "{err}"
     );
     std::fs::write(&other, text).unwrap();
+    // A Slurm dry run (no Slurm needed) writes the array script with limits estimated from
+    // these measured jobs, and submits nothing.
+    let plan_dir = dir.path().join("plan");
+    let dry = ok(&mia(&[
+        "bench",
+        "--suite",
+        p(&suite),
+        "--out",
+        p(&plan_dir),
+        "--slurm",
+        "--tasks",
+        "2",
+        "--dry-run",
+        "--estimate-from",
+        p(&merged.join("results.jsonl")),
+    ]));
+    assert!(
+        dry.contains("longest task") && dry.contains("Full: 2 measured job(s) at grid 16³"),
+        "{dry}"
+    );
+    let script = std::fs::read_to_string(plan_dir.join("slurm/array.sbatch")).unwrap();
+    for needle in [
+        "#SBATCH --array=1-2",
+        "#SBATCH --time=00:05:00",
+        "#SBATCH --mem=512M",
+        "--shard \"${SLURM_ARRAY_TASK_ID}/2\" --resume",
+    ] {
+        assert!(script.contains(needle), "{needle}:\n{script}");
+    }
+    assert!(!plan_dir.join("slurm/job.json").exists());
+    assert!(!plan_dir.join("suite.json").exists());
     // A 0-based shard file of an older version is named, not silently merged.
     std::fs::write(b.join("results-shard-0-of-2.jsonl"), "").unwrap();
     let old = mia(&["bench", "merge", p(&a), p(&b)]);
