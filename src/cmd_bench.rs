@@ -203,7 +203,7 @@ fn run_slurm(
                 println!("  {b}");
             }
             println!(
-                "  longest task {:.0} s ({} jobs), peak memory {:.0} MB; all tasks {:.1} CPU-task-hours; \
+                "  longest task {:.0} s ({} jobs), peak memory {:.0} MB; {:.1} task-hours in all; \
                  limits asked: --time {} --mem {}",
                 e.max_time_s(),
                 e.tasks.iter().map(|t| t.jobs).max().unwrap_or(0),

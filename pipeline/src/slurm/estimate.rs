@@ -9,7 +9,6 @@
 
 use crate::shards::{RunPlan, Shard};
 use metrics::BenchRecord;
-use std::collections::BTreeMap;
 
 /// Safety margins applied to the estimates for the `#SBATCH` limits (documented defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,11 +109,9 @@ fn job_seconds(r: &BenchRecord) -> f64 {
     }
 }
 
-/// Per-config cost lines from measured records, with a description of each.
-fn models(
-    plan: &RunPlan,
-    measured: &[BenchRecord],
-) -> Option<BTreeMap<String, (Line, Line, String)>> {
+/// Per-config cost lines from measured records, with a description of each, in the plan's
+/// config order.
+fn models(plan: &RunPlan, measured: &[BenchRecord]) -> Option<Vec<(String, Line, Line, String)>> {
     let ok: Vec<&BenchRecord> = measured
         .iter()
         .filter(|r| r.error.is_none() && job_seconds(r) > 0.0)
@@ -122,7 +119,7 @@ fn models(
     if ok.is_empty() {
         return None;
     }
-    let mut out = BTreeMap::new();
+    let mut out = Vec::new();
     for c in &plan.configs {
         let mut own: Vec<&BenchRecord> = ok.iter().copied().filter(|r| &r.config == c).collect();
         let borrowed = own.is_empty();
@@ -149,17 +146,20 @@ fn models(
             .map(|g| format!("{g}³"))
             .collect::<Vec<_>>()
             .join(", ");
+        let same_size = grids == [plan.grid];
         let how = format!(
             "{c}: {} measured job(s){} at grid {grids_s}; {}",
             own.len(),
             if borrowed { " of every config" } else { "" },
             if grids.len() > 1 {
                 "fitted a + b·N³·iters (time), a + b·N³ (memory)"
+            } else if same_size {
+                "their mean, scaled by iterations if they differ"
             } else {
                 "scaled ∝ N³·iters (time), ∝ N³ (memory): an upper bound"
             }
         );
-        out.insert(c.clone(), (tl, ml, how));
+        out.push((c.clone(), tl, ml, how));
     }
     Some(out)
 }
@@ -191,7 +191,7 @@ pub fn estimate(
             let jobs = plan.shard_jobs(shard);
             let (mut time_s, mut mem_bytes) = (0.0, 0.0f64);
             for (_, config) in &jobs {
-                if let Some((tl, ml, _)) = models.get(config) {
+                if let Some((_, tl, ml, _)) = models.iter().find(|m| &m.0 == config) {
                     time_s += tl.at(n3 * iters);
                     mem_bytes = mem_bytes.max(ml.at(n3));
                 }
@@ -206,7 +206,7 @@ pub fn estimate(
         .collect();
     let mut e = Estimate {
         tasks: per_task,
-        basis: models.values().map(|(_, _, how)| how.clone()).collect(),
+        basis: models.iter().map(|m| m.3.clone()).collect(),
         time_limit: String::new(),
         mem_limit: String::new(),
     };
