@@ -14,7 +14,11 @@
 //! - `angles`: the deterministic, stratified set of sampled viewer angles.
 //! - `checks`: mirror-size and self-occlusion checks, reported as warnings with numbers.
 //! - `mesh`: the triangle mesh every stage exchanges, with PLY/OBJ writers.
-//! - `mesh_io`: reading PLY (ASCII/binary) and OBJ meshes, with errors naming the file.
+//! - `mesh_io`: reading PLY (ASCII/binary), OBJ and 3MF meshes, with errors naming the file;
+//!   print exports are converted back to scene coordinates by their recorded frame.
+//! - `print_frame`: the printer's frame (millimetres, z up, base on z = 0) and its record.
+//! - `mesh_3mf`: 3MF with colour groups and filament painting, written and read.
+//! - `mesh_vrml`: VRML 2.0 with per-vertex colours, written.
 //! - `silhouette`: which pixels of the direct or mirror view see a mesh (the tag AOVs, by
 //!   rasterisation).
 //! - [`atomic`]: write output files under a temporary name, then rename.
@@ -27,7 +31,10 @@ mod checks;
 mod error;
 mod geometry;
 mod mesh;
+mod mesh_3mf;
 mod mesh_io;
+mod mesh_vrml;
+mod print_frame;
 mod scene;
 mod silhouette;
 mod validate;
@@ -39,7 +46,13 @@ pub use checks::{check_angle, check_scene, AngleCheck, CheckReport, Warning};
 pub use error::{FieldProblem, SceneError};
 pub use geometry::{reflect_direction, reflect_point, MirrorPlane};
 pub use mesh::{linear_to_srgb, srgb_to_linear, MeshDefect, PlyColours, TriangleMesh};
+pub use mesh_3mf::{
+    model_xml, read_3mf, triangle_paint_code, write_3mf, write_3mf_to, Painting, ThreeMfContent,
+    FRAME_METADATA,
+};
 pub use mesh_io::{read_mesh, read_obj_from, read_ply_from, MeshError};
+pub use mesh_vrml::{write_vrml, write_vrml_to};
+pub use print_frame::{FrameError, PrintFrame, PrintUnit, PRINT_FRAME_MARKER};
 pub use scene::{
     Environment, Light, Mirror, MirrorFrame, ObjectVolume, RenderDefaults, Room, Scene, Table,
     Viewer,

@@ -168,7 +168,20 @@ impl TriangleMesh {
     }
 
     pub fn write_ply_to(&self, w: &mut dyn Write, colours: PlyColours) -> io::Result<()> {
+        self.write_ply_annotated_to(w, colours, &[])
+    }
+
+    /// [`TriangleMesh::write_ply_to`] with further header `comment` lines (one per entry).
+    pub fn write_ply_annotated_to(
+        &self,
+        w: &mut dyn Write,
+        colours: PlyColours,
+        comments: &[String],
+    ) -> io::Result<()> {
         let mut header = String::from("ply\nformat binary_little_endian 1.0\ncomment mia\n");
+        for c in comments {
+            header.push_str(&format!("comment {c}\n"));
+        }
         header.push_str(&format!("element vertex {}\n", self.positions.len()));
         header.push_str("property float x\nproperty float y\nproperty float z\n");
         if self.colours.is_some() {
@@ -215,12 +228,20 @@ impl TriangleMesh {
     }
 
     pub fn write_obj_to(&self, w: &mut dyn Write) -> io::Result<()> {
+        self.write_obj_annotated_to(w, &[])
+    }
+
+    /// [`TriangleMesh::write_obj_to`] with further `#` comment lines at the top.
+    pub fn write_obj_annotated_to(&self, w: &mut dyn Write, comments: &[String]) -> io::Result<()> {
         writeln!(
             w,
             "# mia mesh: {} vertices, {} triangles",
             self.positions.len(),
             self.triangles.len()
         )?;
+        for c in comments {
+            writeln!(w, "# {c}")?;
+        }
         for (i, p) in self.positions.iter().enumerate() {
             match &self.colours {
                 Some(c) => writeln!(

@@ -19,10 +19,11 @@
 //! [`PlyColors::LinearFloat`]: crate::mesh::PlyColors::LinearFloat
 
 use crate::mesh::{linear_to_srgb, TriangleMesh};
+use crate::print_frame::PrintFrame;
 use glam::Vec3;
 use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{Property, PropertyAccess, PropertyAccessResult};
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 /// Why a mesh file could not be read.
@@ -34,8 +35,10 @@ pub enum MeshError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{path}: unknown mesh format (extension `{extension}`); expected .ply or .obj")]
+    #[error("{path}: unknown mesh format (extension `{extension}`); expected .ply, .obj or .3mf")]
     UnknownFormat { path: PathBuf, extension: String },
+    #[error("{path}: VRML files are written for printers but not read back; render the .3mf, .ply or .obj export instead")]
+    VrmlNotRead { path: PathBuf },
     /// The file is truncated or malformed, or lacks required data.
     #[error("{path}: {message}")]
     Malformed { path: PathBuf, message: String },
@@ -44,12 +47,32 @@ pub enum MeshError {
     Invalid { path: PathBuf, message: String },
 }
 
-/// Reads a PLY or OBJ file (chosen by extension, case-insensitive) and validates it.
+/// How many leading bytes of a PLY/OBJ file are searched for a recorded print frame.
+const FRAME_SEARCH_BYTES: u64 = 4096;
+
+/// Reads a PLY, OBJ or 3MF file (chosen by extension, case-insensitive) and validates it.
+///
+/// The mesh is returned in scene coordinates. A file written by `mia export` (millimetres,
+/// z up) records its [`PrintFrame`] (3MF metadata, a comment line in PLY/OBJ) and is converted
+/// back; a PLY/OBJ without that line is taken as scene coordinates, as the design writes
+/// them; a 3MF without it is refused (see [`crate::read_3mf`]).
 pub fn read_mesh(path: &Path) -> Result<TriangleMesh, MeshError> {
     let extension = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
+    match extension.as_str() {
+        "3mf" => {
+            let mesh = crate::mesh_3mf::read_3mf(path)?;
+            return validated(mesh, path);
+        }
+        "wrl" | "vrml" => {
+            return Err(MeshError::VrmlNotRead {
+                path: path.to_path_buf(),
+            })
+        }
+        _ => {}
+    }
     let file = std::fs::File::open(path).map_err(|source| MeshError::Io {
         path: path.to_path_buf(),
         source,
@@ -65,11 +88,38 @@ pub fn read_mesh(path: &Path) -> Result<TriangleMesh, MeshError> {
             })
         }
     };
+    let mut mesh = mesh;
+    if let Some(frame) = recorded_frame(path)? {
+        for p in &mut mesh.positions {
+            *p = frame.to_scene(*p);
+        }
+    }
+    validated(mesh, path)
+}
+
+fn validated(mesh: TriangleMesh, path: &Path) -> Result<TriangleMesh, MeshError> {
     mesh.validate().map_err(|defect| MeshError::Invalid {
         path: path.to_path_buf(),
         message: defect.to_string(),
     })?;
     Ok(mesh)
+}
+
+/// The print frame recorded in the first bytes of a PLY/OBJ file, if any.
+fn recorded_frame(path: &Path) -> Result<Option<PrintFrame>, MeshError> {
+    let io_err = |source| MeshError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .map_err(io_err)?
+        .take(FRAME_SEARCH_BYTES)
+        .read_to_end(&mut head)
+        .map_err(io_err)?;
+    PrintFrame::find_in(&head)
+        .transpose()
+        .map_err(|e| malformed(path, e.to_string()))
 }
 
 /// How a colour property is stored, which decides how it is converted to sRGB in [0, 1].
