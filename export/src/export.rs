@@ -1,0 +1,430 @@
+//! The export step: a design's scene-coordinate mesh → a print file in the printer's frame,
+//! with its colours (full or quantised to filaments), checked for standing and printing, and
+//! recorded in `design.json` under `print.exports`.
+
+use crate::error::ExportError;
+use crate::quantise::{quantise, PaletteSource, QuantiseConfig};
+use crate::split::paint;
+use crate::stand::{check_stand, StandConfig, StandReport};
+use scenes::{Painting, PlyColours, PrintFrame, PrintUnit, ThreeMfContent, TriangleMesh};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Where `mia design` writes its print file, relative to the design folder.
+pub const DEFAULT_PRINT_FILE: &str = "print/design.3mf";
+
+/// Print file formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExportFormat {
+    /// 3MF: core mesh, Materials-extension colour group, filament painting.
+    #[serde(rename = "3mf")]
+    ThreeMf,
+    /// Wavefront OBJ with `v x y z r g b` vertex colours.
+    Obj,
+    /// Binary PLY with 8-bit sRGB vertex colours.
+    Ply,
+    /// VRML 2.0 with per-vertex colours.
+    Wrl,
+}
+
+impl ExportFormat {
+    pub fn parse(s: &str) -> Option<ExportFormat> {
+        match s.to_ascii_lowercase().as_str() {
+            "3mf" => Some(ExportFormat::ThreeMf),
+            "obj" => Some(ExportFormat::Obj),
+            "ply" => Some(ExportFormat::Ply),
+            "wrl" | "vrml" => Some(ExportFormat::Wrl),
+            _ => None,
+        }
+    }
+
+    /// The format a file name's extension names.
+    pub fn of_path(path: &Path) -> Result<ExportFormat, ExportError> {
+        let extension = path
+            .extension()
+            .map(|e| e.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        ExportFormat::parse(&extension).ok_or_else(|| ExportError::Format {
+            path: path.to_path_buf(),
+            extension,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ExportFormat::ThreeMf => "3mf",
+            ExportFormat::Obj => "obj",
+            ExportFormat::Ply => "ply",
+            ExportFormat::Wrl => "wrl",
+        }
+    }
+}
+
+/// Full colour, or a few filaments.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum ColourMode {
+    /// The design's vertex colours as they are (full-colour printers).
+    #[default]
+    Full,
+    /// Quantised to filaments (multi-material filament printers).
+    Filaments(PaletteSource),
+}
+
+/// Everything an export takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportConfig {
+    pub format: ExportFormat,
+    /// Unit of the file's coordinates (default millimetres).
+    pub unit: PrintUnit,
+    pub colours: ColourMode,
+    pub quantise: QuantiseConfig,
+    pub stand: StandConfig,
+}
+
+impl Default for ExportConfig {
+    fn default() -> Self {
+        ExportConfig {
+            format: ExportFormat::ThreeMf,
+            unit: PrintUnit::Millimetre,
+            colours: ColourMode::Full,
+            quantise: QuantiseConfig::default(),
+            stand: StandConfig::default(),
+        }
+    }
+}
+
+/// The filament palette of a quantised export.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FilamentSummary {
+    /// `#RRGGBB` per filament; filament k is extruder k + 1.
+    pub palette: Vec<String>,
+    /// From k-means (`kmeans`) or the user (`palette`).
+    pub source: &'static str,
+    pub seed: u64,
+    /// Area-weighted mean ΔE (CIELAB 1976) of the vertex colours to their filament.
+    pub mean_delta_e: f64,
+    /// Area-weighted mean |Δ sRGB| over channels, the mesh-level counterpart of CS.
+    pub mean_abs_rgb: f64,
+    pub surface_share: Vec<f64>,
+    /// Triangles split along filament borders.
+    pub split_triangles: usize,
+}
+
+/// What an export wrote.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExportSummary {
+    pub path: PathBuf,
+    pub format: ExportFormat,
+    pub units: &'static str,
+    /// The frame line recorded in the file.
+    pub frame: String,
+    /// Scene (metres, y up) → file coordinates, 3 × 4 row-major.
+    pub scene_to_print: [f64; 12],
+    pub vertices: usize,
+    pub triangles: usize,
+    pub filaments: Option<FilamentSummary>,
+    pub stand: StandReport,
+}
+
+fn hex(c: [f32; 3]) -> String {
+    let [r, g, b] = c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8);
+    format!("#{r:02X}{g:02X}{b:02X}")
+}
+
+/// The printer's frame for `mesh` (scene coordinates): the base centre is the centre of the
+/// bounding box in x and z at its lowest y.
+pub fn frame_for(mesh: &TriangleMesh, unit: PrintUnit) -> PrintFrame {
+    let (lo, hi) = mesh.bounds().expect("a validated mesh has vertices");
+    let c = 0.5 * (lo + hi);
+    PrintFrame::standing(unit, glam::Vec3::new(c.x, lo.y, c.z))
+}
+
+fn to_frame(mesh: &TriangleMesh, frame: &PrintFrame) -> TriangleMesh {
+    TriangleMesh {
+        positions: mesh.positions.iter().map(|&p| frame.to_print(p)).collect(),
+        colours: mesh.colours.clone(),
+        triangles: mesh.triangles.clone(),
+    }
+}
+
+/// Exports `mesh` (scene coordinates) to `out`. Nothing is written when the print fails a
+/// check that the configuration does not waive (parts, tipping).
+pub fn export_mesh(
+    mesh: &TriangleMesh,
+    out: &Path,
+    title: &str,
+    cfg: &ExportConfig,
+) -> Result<ExportSummary, ExportError> {
+    mesh.validate().map_err(|d| scenes::MeshError::Invalid {
+        path: out.to_path_buf(),
+        message: d.to_string(),
+    })?;
+    let frame = frame_for(mesh, cfg.unit);
+    let print = to_frame(mesh, &frame);
+    // The checks work in millimetres whatever the file's unit.
+    let mm = if cfg.unit == PrintUnit::Millimetre {
+        print.clone()
+    } else {
+        to_frame(mesh, &frame_for(mesh, PrintUnit::Millimetre))
+    };
+    let stand = check_stand(&mm, &cfg.stand);
+    if !stand.failures.is_empty() {
+        return Err(ExportError::NotPrintable {
+            path: out.to_path_buf(),
+            failures: stand.failures.clone(),
+        });
+    }
+    let (file_mesh, painting, filaments) = match &cfg.colours {
+        ColourMode::Full => (print, None, None),
+        ColourMode::Filaments(source) => {
+            let q = quantise(&print, source, &cfg.quantise)?;
+            let painted = paint(&print, &q.labels, &q.palette);
+            let summary = FilamentSummary {
+                palette: q.palette.iter().map(|&c| hex(c)).collect(),
+                source: match source {
+                    PaletteSource::KMeans(_) => "kmeans",
+                    PaletteSource::Fixed(_) => "palette",
+                },
+                seed: cfg.quantise.seed,
+                mean_delta_e: q.mean_delta_e,
+                mean_abs_rgb: q.mean_abs_rgb,
+                surface_share: q.surface_share.clone(),
+                split_triangles: painted.split_triangles,
+            };
+            match cfg.format {
+                // 3MF keeps the shared vertices (watertight) and paints triangles.
+                ExportFormat::ThreeMf => {
+                    (painted.mesh.clone(), Some(painted.painting), Some(summary))
+                }
+                // The others hold colours per vertex: split vertices along the borders.
+                _ => (painted.printed_colours(), None, Some(summary)),
+            }
+        }
+    };
+    write_file(
+        out,
+        &file_mesh,
+        &frame,
+        title,
+        painting.as_ref(),
+        cfg.format,
+    )?;
+    Ok(ExportSummary {
+        path: out.to_path_buf(),
+        format: cfg.format,
+        units: cfg.unit.name(),
+        frame: frame.to_line(),
+        scene_to_print: frame.matrix_rows(),
+        vertices: file_mesh.vertex_count(),
+        triangles: file_mesh.triangle_count(),
+        filaments,
+        stand,
+    })
+}
+
+fn write_file(
+    out: &Path,
+    mesh: &TriangleMesh,
+    frame: &PrintFrame,
+    title: &str,
+    painting: Option<&Painting>,
+    format: ExportFormat,
+) -> Result<(), ExportError> {
+    let line = vec![frame.to_line()];
+    let result = match format {
+        ExportFormat::ThreeMf => scenes::write_3mf(
+            out,
+            &ThreeMfContent {
+                mesh,
+                frame: *frame,
+                title,
+                painting,
+                metadata: &[],
+            },
+        ),
+        ExportFormat::Obj => {
+            scenes::atomic::write_with(out, |w| mesh.write_obj_annotated_to(w, &line))
+        }
+        ExportFormat::Ply => scenes::atomic::write_with(out, |w| {
+            mesh.write_ply_annotated_to(w, PlyColours::SrgbUchar, &line)
+        }),
+        ExportFormat::Wrl => scenes::write_vrml(out, mesh, frame, title),
+    };
+    result.map_err(|source| ExportError::Write {
+        path: out.to_path_buf(),
+        source,
+    })
+}
+
+/// Exports the design in `design_dir` (its `design.ply`) to `out`.
+pub fn export_design(
+    design_dir: &Path,
+    out: &Path,
+    cfg: &ExportConfig,
+) -> Result<ExportSummary, ExportError> {
+    let mesh = scenes::read_mesh(&design_dir.join("design.ply"))?;
+    let title = design_dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "mia design".to_string());
+    export_mesh(&mesh, out, &title, cfg)
+}
+
+/// Records `summary` in `design_dir/design.json` under `print.exports.<file name>`, with the
+/// path relative to the design folder where it lies inside it.
+pub fn record_in_design_json(
+    design_dir: &Path,
+    summary: &ExportSummary,
+) -> Result<(), ExportError> {
+    let path = design_dir.join("design.json");
+    let fail = |message: String| ExportError::DesignJson {
+        path: path.clone(),
+        message,
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| fail(e.to_string()))?;
+    let mut json: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| fail(format!("not JSON: {e}")))?;
+    let root = json
+        .as_object_mut()
+        .ok_or_else(|| fail("not a JSON object".into()))?;
+    let print = root
+        .entry("print")
+        .or_insert_with(|| serde_json::json!({"exports": {}}));
+    let exports = print
+        .as_object_mut()
+        .ok_or_else(|| fail("`print` is not an object".into()))?
+        .entry("exports")
+        .or_insert_with(|| serde_json::json!({}));
+    let key = summary
+        .path
+        .strip_prefix(design_dir)
+        .unwrap_or(&summary.path)
+        .display()
+        .to_string();
+    let mut value = serde_json::to_value(summary).map_err(|e| fail(e.to_string()))?;
+    value["path"] = serde_json::Value::String(key.clone());
+    exports
+        .as_object_mut()
+        .ok_or_else(|| fail("`print.exports` is not an object".into()))?
+        .insert(key, value);
+    let text = serde_json::to_string_pretty(&json).map_err(|e| fail(e.to_string()))?;
+    scenes::atomic::write_bytes(&path, text.as_bytes()).map_err(|e| fail(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    /// A coloured block floating in the scene as a design does: 2 × 3 × 2 cm, y up.
+    fn design() -> TriangleMesh {
+        let mut m = TriangleMesh::cuboid(
+            Vec3::new(-0.01, 0.755, 0.035),
+            Vec3::new(0.01, 0.785, 0.055),
+            None,
+        );
+        m.colours = Some(
+            m.positions
+                .iter()
+                .map(|p| {
+                    if p.x < 0.0 {
+                        [0.9, 0.1, 0.1]
+                    } else {
+                        [0.1, 0.1, 0.9]
+                    }
+                })
+                .collect(),
+        );
+        m
+    }
+
+    #[test]
+    fn every_format_is_millimetres_z_up_on_the_bed_and_reads_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = design();
+        for format in ["3mf", "obj", "ply", "wrl"] {
+            let cfg = ExportConfig {
+                format: ExportFormat::parse(format).unwrap(),
+                ..Default::default()
+            };
+            let out = dir.path().join(format!("d.{format}"));
+            let s = export_mesh(&m, &out, "block", &cfg).unwrap();
+            let size = s.stand.size_mm;
+            assert!((size[0] - 20.0).abs() < 1e-3 && (size[1] - 20.0).abs() < 1e-3);
+            assert!(
+                (size[2] - 30.0).abs() < 1e-3,
+                "30 mm tall along z: {size:?}"
+            );
+            assert!(s.stand.stands && s.stand.parts == 1);
+            if format == "wrl" {
+                assert!(scenes::read_mesh(&out).is_err());
+                continue;
+            }
+            let back = scenes::read_mesh(&out).unwrap();
+            let (lo, hi) = back.bounds().unwrap();
+            let (elo, ehi) = m.bounds().unwrap();
+            assert!(
+                (lo - elo).length() < 1e-6 && (hi - ehi).length() < 1e-6,
+                "{format}"
+            );
+            assert!((back.signed_volume() / m.signed_volume() - 1.0).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn filaments_paint_two_colours_and_verify_what_is_printed() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = design();
+        let cfg = ExportConfig {
+            colours: ColourMode::Filaments(PaletteSource::KMeans(2)),
+            ..Default::default()
+        };
+        let out = dir.path().join("k2.3mf");
+        let s = export_mesh(&m, &out, "block", &cfg).unwrap();
+        let f = s.filaments.unwrap();
+        assert_eq!(f.palette.len(), 2);
+        assert!(
+            f.split_triangles > 0,
+            "the block's colour border crosses triangles"
+        );
+        assert!(
+            f.mean_delta_e < 1.0,
+            "two colours, two filaments: {}",
+            f.mean_delta_e
+        );
+        let back = scenes::read_mesh(&out).unwrap();
+        // The read-back mesh shows the filament colours only, flat per triangle.
+        let colours = back.colours.unwrap();
+        let mut distinct: Vec<[u8; 3]> = colours
+            .iter()
+            .map(|c| c.map(|x| (x * 255.0).round() as u8))
+            .collect();
+        distinct.sort();
+        distinct.dedup();
+        assert_eq!(distinct.len(), 2);
+    }
+
+    #[test]
+    fn parts_and_tipping_fail_unless_allowed() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut m = design();
+        let other = TriangleMesh::cuboid(
+            Vec3::new(0.03, 0.755, 0.035),
+            Vec3::new(0.04, 0.765, 0.045),
+            Some([0.5; 3]),
+        );
+        let n = m.positions.len() as u32;
+        m.positions.extend(&other.positions);
+        m.colours.as_mut().unwrap().extend(other.colours.unwrap());
+        m.triangles
+            .extend(other.triangles.iter().map(|t| t.map(|v| v + n)));
+        let out = dir.path().join("two.3mf");
+        let e = export_mesh(&m, &out, "two", &ExportConfig::default()).unwrap_err();
+        assert!(e.to_string().contains("2 separate parts"), "{e}");
+        assert!(!out.exists(), "nothing written on failure");
+        let mut cfg = ExportConfig::default();
+        cfg.stand.allow_parts = true;
+        export_mesh(&m, &out, "two", &cfg).unwrap();
+    }
+}

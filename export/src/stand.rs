@@ -1,0 +1,334 @@
+//! Does the print stand, and can the printer make it? Checked on the mesh in the printer's
+//! frame (millimetres, z up, base on z = 0):
+//!
+//! - **parts**: connected components ([`metrics::Topology`]); more than one is a failure
+//!   unless the user allows several parts.
+//! - **tipping**: the centre of mass of the solid (uniform density, by the divergence
+//!   theorem) must lie over the support polygon — the convex hull of the vertices within
+//!   `contact_tolerance_mm` of the bed — at least `tipping_margin_mm` inside its border.
+//! - **walls and features** against the printer profile: the thinnest wall
+//!   ([`metrics::thinnest_wall_m`], a low percentile of inward ray lengths) beside the
+//!   profile's minimum wall.
+//! - **overhangs** (FDM): the area of downward faces steeper than `overhang_deg` from the
+//!   vertical, above the bed, that would need support.
+
+use glam::{DVec2, DVec3};
+use scenes::TriangleMesh;
+use serde::{Deserialize, Serialize};
+
+/// What kind of printer, which decides the minimum wall.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum PrinterKind {
+    /// Filament (FDM): minimum wall `fdm_wall_lines` × nozzle; overhangs need support.
+    #[default]
+    Fdm,
+    /// Binder-jet full-colour powder (print services' sandstone): minimum wall 2 mm.
+    Powder,
+    /// Material jetting (PolyJet-like full colour): minimum wall 1 mm.
+    Jet,
+}
+
+impl PrinterKind {
+    pub fn parse(s: &str) -> Option<PrinterKind> {
+        match s {
+            "fdm" => Some(PrinterKind::Fdm),
+            "powder" => Some(PrinterKind::Powder),
+            "jet" => Some(PrinterKind::Jet),
+            _ => None,
+        }
+    }
+}
+
+/// The printer profile and the thresholds of the checks.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StandConfig {
+    pub printer: PrinterKind,
+    /// Nozzle diameter, mm (default 0.4).
+    pub nozzle_mm: f64,
+    /// FDM walls narrower than this many extrusion lines are reported thin (default 2).
+    pub fdm_wall_lines: f64,
+    /// Vertices this close to the bed touch it, mm (default 0.2, one layer).
+    pub contact_tolerance_mm: f64,
+    /// The centre of mass must lie this far inside the support polygon, mm (default 1).
+    pub tipping_margin_mm: f64,
+    /// Faces pointing down more steeply than this from the vertical need support, degrees
+    /// (default 45).
+    pub overhang_deg: f64,
+    /// Several parts are allowed (multi-part art); default false.
+    pub allow_parts: bool,
+    /// A print that tips over is exported anyway (it will need a base); default false.
+    pub allow_tipping: bool,
+}
+
+impl Default for StandConfig {
+    fn default() -> Self {
+        StandConfig {
+            printer: PrinterKind::Fdm,
+            nozzle_mm: 0.4,
+            fdm_wall_lines: 2.0,
+            contact_tolerance_mm: 0.2,
+            tipping_margin_mm: 1.0,
+            overhang_deg: 45.0,
+            allow_parts: false,
+            allow_tipping: false,
+        }
+    }
+}
+
+impl StandConfig {
+    /// The profile's minimum wall, mm.
+    pub fn min_wall_mm(&self) -> f64 {
+        match self.printer {
+            PrinterKind::Fdm => self.fdm_wall_lines * self.nozzle_mm,
+            PrinterKind::Powder => 2.0,
+            PrinterKind::Jet => 1.0,
+        }
+    }
+}
+
+/// The checks' findings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StandReport {
+    pub parts: usize,
+    /// Size of the print along x, y, z, mm.
+    pub size_mm: [f64; 3],
+    pub volume_cm3: f64,
+    pub centre_of_mass_mm: [f64; 3],
+    /// Area of the support polygon (the convex hull of the bed contact), mm².
+    pub support_area_mm2: f64,
+    /// Signed distance of the centre of mass inside the support polygon's border, mm
+    /// (negative: outside, the print tips over).
+    pub tipping_margin_mm: f64,
+    pub stands: bool,
+    pub thinnest_wall_mm: f64,
+    pub min_wall_mm: f64,
+    pub walls_ok: bool,
+    /// Area needing support, mm², and its share of the surface.
+    pub overhang_area_mm2: f64,
+    pub overhang_share: f64,
+    /// Failures (parts, tipping) in words; empty when the print is fine.
+    pub failures: Vec<String>,
+    /// Findings that do not fail the export (thin walls, overhangs).
+    pub warnings: Vec<String>,
+}
+
+/// Convex hull (counter-clockwise) of 2D points, Andrew's monotone chain.
+fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut hull: Vec<DVec2> = Vec::with_capacity(pts.len() * 2);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Signed distance of `p` inside a counter-clockwise convex polygon (negative outside;
+/// for fewer than three points, minus the distance to the point or segment).
+fn inside_distance(hull: &[DVec2], p: DVec2) -> f64 {
+    let seg = |a: DVec2, b: DVec2| {
+        let d = b - a;
+        let t = if d.length_squared() > 0.0 {
+            ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (a + d * t - p).length()
+    };
+    match hull.len() {
+        0 => f64::NEG_INFINITY,
+        1 => -(hull[0] - p).length(),
+        2 => -seg(hull[0], hull[1]),
+        n => {
+            let mut inside = true;
+            let mut dist = f64::INFINITY;
+            for i in 0..n {
+                let (a, b) = (hull[i], hull[(i + 1) % n]);
+                inside &= (b - a).perp_dot(p - a) >= 0.0;
+                dist = dist.min(seg(a, b));
+            }
+            if inside {
+                dist
+            } else {
+                -dist
+            }
+        }
+    }
+}
+
+fn polygon_area(hull: &[DVec2]) -> f64 {
+    let n = hull.len();
+    (0..n)
+        .map(|i| hull[i].perp_dot(hull[(i + 1) % n]))
+        .sum::<f64>()
+        .abs()
+        * 0.5
+}
+
+/// Checks `mesh`, given in millimetres with z up and its base on z = 0.
+pub fn check_stand(mesh: &TriangleMesh, cfg: &StandConfig) -> StandReport {
+    let parts = metrics::Topology::new(mesh).components();
+    let (lo, hi) = mesh.bounds().expect("a validated mesh has vertices");
+    let size = (hi - lo).as_dvec3();
+    // Volume and centroid of the solid: sum over tetrahedra (origin, a, b, c).
+    let (mut vol, mut moment) = (0.0, DVec3::ZERO);
+    let (mut area, mut overhang) = (0.0, 0.0);
+    let cos_limit = cfg.overhang_deg.to_radians().cos();
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        let [a, b, c] = t.map(|v| mesh.positions[v as usize].as_dvec3());
+        let v = a.dot(b.cross(c)) / 6.0;
+        vol += v;
+        moment += v * (a + b + c) / 4.0;
+        let n = mesh.face_normal(i).as_dvec3();
+        let tri_area = 0.5 * n.length();
+        area += tri_area;
+        let low = a.z.min(b.z).min(c.z) - lo.z as f64;
+        if tri_area > 0.0 && n.z / n.length() < -cos_limit && low > cfg.contact_tolerance_mm {
+            overhang += tri_area;
+        }
+    }
+    let com = if vol.abs() > 0.0 {
+        moment / vol
+    } else {
+        DVec3::ZERO
+    };
+    let contact: Vec<DVec2> = mesh
+        .positions
+        .iter()
+        .filter(|p| (p.z - lo.z) as f64 <= cfg.contact_tolerance_mm)
+        .map(|p| DVec2::new(p.x as f64, p.y as f64))
+        .collect();
+    let hull = convex_hull(contact);
+    let margin = inside_distance(&hull, com.truncate());
+    let stands = margin >= cfg.tipping_margin_mm;
+    // In the mesh's units: millimetres here.
+    let thinnest = metrics::thinnest_wall_m(mesh, &metrics::PrintabilityConfig::default());
+    let min_wall = cfg.min_wall_mm();
+    let walls_ok = thinnest >= min_wall;
+    let mut failures = Vec::new();
+    let mut warnings = Vec::new();
+    if parts > 1 && !cfg.allow_parts {
+        failures.push(format!(
+            "the print is {parts} separate parts (one is required; allow several with --allow-parts)"
+        ));
+    }
+    if !stands {
+        let list = if cfg.allow_tipping {
+            &mut warnings
+        } else {
+            &mut failures
+        };
+        list.push(format!(
+            "the print tips over: its centre of mass ({:.1}, {:.1}) mm is {:.1} mm {} the support polygon ({:.1} mm² of bed contact), {:.1} mm inside is required",
+            com.x,
+            com.y,
+            margin.abs(),
+            if margin >= 0.0 { "inside" } else { "outside" },
+            polygon_area(&hull),
+            cfg.tipping_margin_mm
+        ));
+    }
+    if !walls_ok {
+        warnings.push(format!(
+            "thinnest wall {thinnest:.2} mm is below the printer's minimum {min_wall:.2} mm"
+        ));
+    }
+    let share = if area > 0.0 { overhang / area } else { 0.0 };
+    if cfg.printer == PrinterKind::Fdm && share > 0.0 {
+        warnings.push(format!(
+            "{overhang:.0} mm² ({:.0}% of the surface) overhangs more than {}° and needs support",
+            100.0 * share,
+            cfg.overhang_deg
+        ));
+    }
+    StandReport {
+        parts,
+        size_mm: size.to_array(),
+        volume_cm3: vol / 1000.0,
+        centre_of_mass_mm: com.to_array(),
+        support_area_mm2: polygon_area(&hull),
+        tipping_margin_mm: margin,
+        stands,
+        thinnest_wall_mm: thinnest,
+        min_wall_mm: min_wall,
+        walls_ok,
+        overhang_area_mm2: overhang,
+        overhang_share: share,
+        failures,
+        warnings,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    #[test]
+    fn a_block_stands_and_a_leaning_tower_tips() {
+        let block = TriangleMesh::cuboid(
+            Vec3::new(-10.0, -10.0, 0.0),
+            Vec3::new(10.0, 10.0, 30.0),
+            None,
+        );
+        let r = check_stand(&block, &StandConfig::default());
+        assert_eq!(r.parts, 1);
+        assert!(r.stands && r.failures.is_empty(), "{r:?}");
+        assert!((r.tipping_margin_mm - 10.0).abs() < 1e-6);
+        assert!((r.support_area_mm2 - 400.0).abs() < 1e-6);
+        assert!((r.volume_cm3 - 12.0).abs() < 1e-9);
+        assert_eq!(r.overhang_area_mm2, 0.0, "the bottom face rests on the bed");
+
+        // A small foot with a heavy block beside it, joined: an L whose mass hangs out.
+        let mut tower =
+            TriangleMesh::cuboid(Vec3::new(0.0, 0.0, 0.0), Vec3::new(2.0, 2.0, 10.0), None);
+        let arm = TriangleMesh::cuboid(Vec3::new(2.0, 0.0, 5.0), Vec3::new(40.0, 2.0, 10.0), None);
+        let n = tower.positions.len() as u32;
+        tower.positions.extend(&arm.positions);
+        tower
+            .triangles
+            .extend(arm.triangles.iter().map(|t| t.map(|v| v + n)));
+        let r = check_stand(
+            &tower,
+            &StandConfig {
+                allow_parts: true,
+                ..Default::default()
+            },
+        );
+        assert!(!r.stands && r.tipping_margin_mm < 0.0, "{r:?}");
+        assert!(r.failures.iter().any(|f| f.contains("tips over")));
+        // The arm's underside (38 × 2 mm, 5 mm up) needs support.
+        assert!(
+            (r.overhang_area_mm2 - 76.0).abs() < 1e-6,
+            "{}",
+            r.overhang_area_mm2
+        );
+        // Waived, the tipping is a warning.
+        let cfg = StandConfig {
+            allow_tipping: true,
+            ..Default::default()
+        };
+        let r = check_stand(&tower, &cfg);
+        assert!(r.failures.is_empty() && r.warnings.iter().any(|w| w.contains("tips over")));
+    }
+}
