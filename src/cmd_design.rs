@@ -192,5 +192,26 @@ pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
         );
         println!("wrote {}", out.display());
     }
+    write_print_file(global, &out);
     Ok(())
+}
+
+/// Writes `print/design.3mf` (millimetres, z up, full colour) beside the design. A design
+/// that fails a print check (several parts, tipping) keeps its scene-coordinate files: the
+/// failure is reported, and `mia export` with `--allow-parts`/`--allow-tipping` writes it.
+fn write_print_file(global: &GlobalArgs, out: &Path) {
+    let file = out.join(export::DEFAULT_PRINT_FILE);
+    let result = export::export_design(out, &file, &export::ExportConfig::default())
+        .and_then(|s| export::record_in_design_json(out, &s).map(|()| s));
+    match result {
+        Ok(s) => {
+            for w in &s.stand.warnings {
+                eprintln!("warning: {w}");
+            }
+            if !global.quiet {
+                crate::cmd_export::print_summary(&s);
+            }
+        }
+        Err(e) => eprintln!("warning: no print file: {e}"),
+    }
 }

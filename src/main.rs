@@ -11,6 +11,7 @@ mod cmd_dataset;
 mod cmd_demo;
 mod cmd_design;
 mod cmd_eval;
+mod cmd_export;
 mod cmd_mitsuba;
 mod cmd_nightly;
 mod cmd_render;
@@ -55,6 +56,10 @@ pub enum Command {
     /// Write a Mirror-2D-like benchmark set of image pairs (Latin letters, digits, CJK
     /// characters, emoji, shapes) with manifest.json and manifest.csv.
     Dataset(cmd_dataset::DatasetArgs),
+    /// Write a design as a print file: millimetres, z up, standing on the bed (3MF with
+    /// colour, OBJ, PLY or VRML 2.0), in full colour or quantised to filaments
+    /// (--filaments K, --palette); checks parts, tipping, walls and overhangs.
+    Export(cmd_export::ExportArgs),
     /// Render a mesh in a scene with the path tracer: per sampled viewer angle, the direct,
     /// mirror and hero views as multi-layer EXR (rgb, albedo, tag.direct, tag.mirror, depth,
     /// normal, variance) and sRGB PNG, plus render.json.
@@ -118,6 +123,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Scene(SceneCommand::Check(args)) => commands::scene_check(&cli.global, &args),
         Command::Dataset(args) => cmd_dataset::run(&cli.global, &args),
         Command::Design(args) => cmd_design::run(&cli.global, &args),
+        Command::Export(args) => cmd_export::run(&cli.global, &args),
         Command::Render(args) => cmd_render::run(&cli.global, &args),
         Command::Report(args) => cmd_report::run(&cli.global, &args),
         Command::Eval(args) => cmd_eval::run(&cli.global, &args),

@@ -5,7 +5,7 @@
 use crate::error::ExportError;
 use crate::quantise::{quantise, PaletteSource, QuantiseConfig};
 use crate::split::paint;
-use crate::stand::{check_stand, StandConfig, StandReport};
+use crate::stand::{check_stand, flatten_base, stands, StandConfig, StandReport};
 use scenes::{Painting, PlyColours, PrintFrame, PrintUnit, ThreeMfContent, TriangleMesh};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -160,15 +160,50 @@ pub fn export_mesh(
         path: out.to_path_buf(),
         message: d.to_string(),
     })?;
+    // A print that would tip over gets a flat base, flattened in the scene (along +y) so
+    // that the file, its recorded frame and the verifier all see the same object.
+    let st = &cfg.stand;
+    let mut base_mm = 0.0;
+    let mut mesh = std::borrow::Cow::Borrowed(mesh);
+    let in_mm = |m: &TriangleMesh| to_frame(m, &frame_for(m, PrintUnit::Millimetre));
+    if st.max_base_mm > 0.0 && !stands(&in_mm(&mesh), st) {
+        let original = mesh.clone().into_owned();
+        let steps = (st.max_base_mm / st.base_step_mm).floor() as usize;
+        for k in 1..=steps {
+            base_mm = k as f64 * st.base_step_mm;
+            let flat = flatten_base(&original, glam::Vec3::Y, (base_mm * 1e-3) as f32);
+            let ok = stands(&in_mm(&flat), st);
+            mesh = std::borrow::Cow::Owned(flat);
+            if ok {
+                break;
+            }
+        }
+        if !stands(&in_mm(&mesh), st) {
+            // No base up to the limit helps: report the print as designed.
+            mesh = std::borrow::Cow::Owned(original);
+            base_mm = 0.0;
+        }
+    }
+    let mesh = mesh.as_ref();
     let frame = frame_for(mesh, cfg.unit);
     let print = to_frame(mesh, &frame);
     // The checks work in millimetres whatever the file's unit.
     let mm = if cfg.unit == PrintUnit::Millimetre {
         print.clone()
     } else {
-        to_frame(mesh, &frame_for(mesh, PrintUnit::Millimetre))
+        in_mm(mesh)
     };
-    let stand = check_stand(&mm, &cfg.stand);
+    let mut stand = check_stand(&mm, st);
+    stand.base_flattened_mm = base_mm;
+    if !stand.stands && st.max_base_mm > 0.0 {
+        let note = format!("(no flat base up to {} mm makes it stand)", st.max_base_mm);
+        for f in stand.failures.iter_mut().chain(stand.warnings.iter_mut()) {
+            if f.contains("tips over") {
+                f.push(' ');
+                f.push_str(&note);
+            }
+        }
+    }
     if !stand.failures.is_empty() {
         return Err(ExportError::NotPrintable {
             path: out.to_path_buf(),

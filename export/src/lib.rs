@@ -30,4 +30,4 @@ pub use export::{
 pub use lab::{delta_e, lab_to_srgb, srgb_to_lab};
 pub use quantise::{parse_palette, quantise, PaletteSource, QuantiseConfig, Quantised};
 pub use split::{paint, PaintedMesh};
-pub use stand::{check_stand, PrinterKind, StandConfig, StandReport};
+pub use stand::{check_stand, flatten_base, stands, PrinterKind, StandConfig, StandReport};

@@ -60,6 +60,11 @@ pub struct StandConfig {
     pub allow_parts: bool,
     /// A print that tips over is exported anyway (it will need a base); default false.
     pub allow_tipping: bool,
+    /// A print that would tip over gets a flat base: its lowest layer, up to this thick, is
+    /// flattened onto the bed, in steps of `base_step_mm`, until it stands (default 5 mm;
+    /// 0: never). The flattened mesh is what is exported and verified.
+    pub max_base_mm: f64,
+    pub base_step_mm: f64,
 }
 
 impl Default for StandConfig {
@@ -73,6 +78,8 @@ impl Default for StandConfig {
             overhang_deg: 45.0,
             allow_parts: false,
             allow_tipping: false,
+            max_base_mm: 5.0,
+            base_step_mm: 0.2,
         }
     }
 }
@@ -108,6 +115,8 @@ pub struct StandReport {
     /// Area needing support, mm², and its share of the surface.
     pub overhang_area_mm2: f64,
     pub overhang_share: f64,
+    /// Thickness of the flattened base, mm (0: the mesh stood as designed).
+    pub base_flattened_mm: f64,
     /// Failures (parts, tipping) in words; empty when the print is fine.
     pub failures: Vec<String>,
     /// Findings that do not fail the export (thin walls, overhangs).
@@ -185,33 +194,28 @@ fn polygon_area(hull: &[DVec2]) -> f64 {
         * 0.5
 }
 
-/// Checks `mesh`, given in millimetres with z up and its base on z = 0.
-pub fn check_stand(mesh: &TriangleMesh, cfg: &StandConfig) -> StandReport {
-    let parts = metrics::Topology::new(mesh).components();
-    let (lo, hi) = mesh.bounds().expect("a validated mesh has vertices");
-    let size = (hi - lo).as_dvec3();
-    // Volume and centroid of the solid: sum over tetrahedra (origin, a, b, c).
+/// Volume and centre of mass of the solid (uniform density): sums over the tetrahedra from
+/// the origin to each triangle.
+fn mass(mesh: &TriangleMesh) -> (f64, DVec3) {
     let (mut vol, mut moment) = (0.0, DVec3::ZERO);
-    let (mut area, mut overhang) = (0.0, 0.0);
-    let cos_limit = cfg.overhang_deg.to_radians().cos();
-    for (i, t) in mesh.triangles.iter().enumerate() {
+    for t in &mesh.triangles {
         let [a, b, c] = t.map(|v| mesh.positions[v as usize].as_dvec3());
         let v = a.dot(b.cross(c)) / 6.0;
         vol += v;
         moment += v * (a + b + c) / 4.0;
-        let n = mesh.face_normal(i).as_dvec3();
-        let tri_area = 0.5 * n.length();
-        area += tri_area;
-        let low = a.z.min(b.z).min(c.z) - lo.z as f64;
-        if tri_area > 0.0 && n.z / n.length() < -cos_limit && low > cfg.contact_tolerance_mm {
-            overhang += tri_area;
-        }
     }
     let com = if vol.abs() > 0.0 {
         moment / vol
     } else {
         DVec3::ZERO
     };
+    (vol, com)
+}
+
+/// Support polygon (convex hull of the bed contact) and the centre of mass's signed distance
+/// inside it.
+fn support(mesh: &TriangleMesh, com: DVec3, cfg: &StandConfig) -> (Vec<DVec2>, f64) {
+    let (lo, _) = mesh.bounds().expect("a validated mesh has vertices");
     let contact: Vec<DVec2> = mesh
         .positions
         .iter()
@@ -220,6 +224,54 @@ pub fn check_stand(mesh: &TriangleMesh, cfg: &StandConfig) -> StandReport {
         .collect();
     let hull = convex_hull(contact);
     let margin = inside_distance(&hull, com.truncate());
+    (hull, margin)
+}
+
+/// Whether `mesh` (millimetres, z up) stands on its lowest layer.
+pub fn stands(mesh: &TriangleMesh, cfg: &StandConfig) -> bool {
+    let (_, com) = mass(mesh);
+    support(mesh, com, cfg).1 >= cfg.tipping_margin_mm
+}
+
+/// Flattens the lowest `thickness` of `mesh` along `up` (a unit axis): every vertex below
+/// `lowest + thickness` is moved up onto that plane, so the print rests on a flat face.
+/// Topology is unchanged (a watertight mesh stays watertight).
+pub fn flatten_base(mesh: &TriangleMesh, up: glam::Vec3, thickness: f32) -> TriangleMesh {
+    let low = mesh
+        .positions
+        .iter()
+        .map(|p| p.dot(up))
+        .fold(f32::INFINITY, f32::min);
+    let plane = low + thickness;
+    let mut out = mesh.clone();
+    for p in &mut out.positions {
+        let h = p.dot(up);
+        if h < plane {
+            *p += up * (plane - h);
+        }
+    }
+    out
+}
+
+/// Checks `mesh`, given in millimetres with z up and its base on z = 0.
+pub fn check_stand(mesh: &TriangleMesh, cfg: &StandConfig) -> StandReport {
+    let parts = metrics::Topology::new(mesh).components();
+    let (lo, hi) = mesh.bounds().expect("a validated mesh has vertices");
+    let size = (hi - lo).as_dvec3();
+    let (vol, com) = mass(mesh);
+    let (mut area, mut overhang) = (0.0, 0.0);
+    let cos_limit = cfg.overhang_deg.to_radians().cos();
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        let [a, b, c] = t.map(|v| mesh.positions[v as usize].as_dvec3());
+        let n = mesh.face_normal(i).as_dvec3();
+        let tri_area = 0.5 * n.length();
+        area += tri_area;
+        let low = a.z.min(b.z).min(c.z) - lo.z as f64;
+        if tri_area > 0.0 && n.z / n.length() < -cos_limit && low > cfg.contact_tolerance_mm {
+            overhang += tri_area;
+        }
+    }
+    let (hull, margin) = support(mesh, com, cfg);
     let stands = margin >= cfg.tipping_margin_mm;
     // In the mesh's units: millimetres here.
     let thinnest = metrics::thinnest_wall_m(mesh, &metrics::PrintabilityConfig::default());
@@ -274,6 +326,7 @@ pub fn check_stand(mesh: &TriangleMesh, cfg: &StandConfig) -> StandReport {
         walls_ok,
         overhang_area_mm2: overhang,
         overhang_share: share,
+        base_flattened_mm: 0.0,
         failures,
         warnings,
     }
@@ -330,5 +383,58 @@ mod tests {
         };
         let r = check_stand(&tower, &cfg);
         assert!(r.failures.is_empty() && r.warnings.iter().any(|w| w.contains("tips over")));
+
+        // A ball touches the bed within one layer on a 1.3 mm disk: short of a 3 mm margin
+        // until its bottom is flattened.
+        let ball = uv_sphere(10.0, 48, 24);
+        assert!(ball.signed_volume() > 0.0);
+        let cfg = StandConfig {
+            tipping_margin_mm: 3.0,
+            ..Default::default()
+        };
+        assert!(!stands(&ball, &cfg));
+        let flat = flatten_base(&ball, Vec3::Z, 3.0);
+        assert!(
+            stands(&flat, &cfg),
+            "a 3 mm cut of a 10 mm ball is a 7 mm disk"
+        );
+        assert_eq!(metrics::Topology::new(&flat).boundary_edges(), 0);
+        let top = flat.positions.iter().map(|p| p.z).fold(f32::MIN, f32::max);
+        assert!((top - 20.0).abs() < 1e-4);
+    }
+
+    /// A UV sphere of radius `r` resting on z = 0 (south pole at the origin).
+    fn uv_sphere(r: f32, segments: u32, rings: u32) -> TriangleMesh {
+        let mut positions = vec![Vec3::new(0.0, 0.0, 0.0)];
+        for i in 1..rings {
+            let theta = std::f32::consts::PI * i as f32 / rings as f32;
+            for j in 0..segments {
+                let phi = std::f32::consts::TAU * j as f32 / segments as f32;
+                positions.push(Vec3::new(
+                    r * theta.sin() * phi.cos(),
+                    r * theta.sin() * phi.sin(),
+                    r - r * theta.cos(),
+                ));
+            }
+        }
+        positions.push(Vec3::new(0.0, 0.0, 2.0 * r));
+        let top = positions.len() as u32 - 1;
+        let at = |i: u32, j: u32| 1 + (i - 1) * segments + j % segments;
+        let mut triangles = Vec::new();
+        for j in 0..segments {
+            triangles.push([0, at(1, j + 1), at(1, j)]);
+            triangles.push([top, at(rings - 1, j), at(rings - 1, j + 1)]);
+        }
+        for i in 1..rings - 1 {
+            for j in 0..segments {
+                triangles.push([at(i, j), at(i, j + 1), at(i + 1, j + 1)]);
+                triangles.push([at(i, j), at(i + 1, j + 1), at(i + 1, j)]);
+            }
+        }
+        TriangleMesh {
+            positions,
+            colours: None,
+            triangles,
+        }
     }
 }
