@@ -202,7 +202,7 @@ pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
 fn write_print_file(global: &GlobalArgs, out: &Path) {
     let file = out.join(export::DEFAULT_PRINT_FILE);
     let result = export::export_design(out, &file, &export::ExportConfig::default())
-        .and_then(|s| export::record_in_design_json(out, &s).map(|()| s));
+        .and_then(|s| export::record_in_design_json(out, &s, None).map(|()| s));
     match result {
         Ok(s) => {
             for w in &s.stand.warnings {

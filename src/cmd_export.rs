@@ -42,6 +42,25 @@ pub struct ExportArgs {
     /// Nozzle diameter, mm (FDM).
     #[arg(long, default_value_t = 0.4, value_name = "MM")]
     pub nozzle: f64,
+    /// Path-trace the design and the export (what will be printed) side by side, against the
+    /// design's targets (from design.json, or --front/--mirror): SS and CS before and after.
+    #[arg(long)]
+    pub verify: bool,
+    /// Target seen directly, for --verify (default: the design's).
+    #[arg(long, requires = "verify")]
+    pub front: Option<PathBuf>,
+    /// Target as seen in the mirror, for --verify (default: the design's).
+    #[arg(long, requires = "verify")]
+    pub mirror: Option<PathBuf>,
+    /// Sampled viewer angles for --verify.
+    #[arg(long, default_value_t = 3, value_name = "K")]
+    pub angles: usize,
+    /// Samples per pixel for --verify.
+    #[arg(long, default_value_t = 32)]
+    pub spp: u32,
+    /// Square render size for --verify, pixels.
+    #[arg(long, default_value_t = 160, value_name = "W")]
+    pub size: u32,
     /// Print the export summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -97,16 +116,79 @@ pub fn run(global: &GlobalArgs, args: &ExportArgs) -> Result<()> {
     };
     let cfg = config(args, &out)?;
     let summary = export::export_design(dir, &out, &cfg)?;
-    export::record_in_design_json(dir, &summary)?;
     for w in &summary.stand.warnings {
         eprintln!("warning: {w}");
     }
+    let verification = if args.verify {
+        Some(verify(global, args, &out)?)
+    } else {
+        None
+    };
+    let record = verification
+        .as_ref()
+        .map(serde_json::to_value)
+        .transpose()?;
+    export::record_in_design_json(dir, &summary, record)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        let mut j = serde_json::to_value(&summary)?;
+        if let Some(v) = &verification {
+            j["verify"] = serde_json::to_value(v)?;
+        }
+        println!("{}", serde_json::to_string_pretty(&j)?);
     } else if !global.quiet {
         print_summary(&summary);
+        if let Some(v) = &verification {
+            let cs = |s: &pipeline::print_verify::Scores| {
+                s.cs.map_or("–".to_string(), |c| format!("{c:.4}"))
+            };
+            println!(
+                "path-traced, {} angles, {} spp: design SS {:.4} CS {} → print SS {:.4} CS {} (renders in {})",
+                v.angles,
+                v.spp,
+                v.design.ss,
+                cs(&v.design),
+                v.export.ss,
+                cs(&v.export),
+                v.out_dir.display()
+            );
+        }
     }
     Ok(())
+}
+
+/// Renders the design and the export with the path tracer and scores both.
+fn verify(
+    global: &GlobalArgs,
+    args: &ExportArgs,
+    out: &Path,
+) -> Result<pipeline::print_verify::PrintVerification> {
+    let (front, mirror, scene) = pipeline::print_verify::design_inputs(&args.design_dir)?;
+    let front = args.front.clone().unwrap_or(front);
+    let mirror = args.mirror.clone().unwrap_or(mirror);
+    for p in [&front, &mirror] {
+        anyhow::ensure!(
+            p.is_file(),
+            "{}: target not found (give --front/--mirror)",
+            p.display()
+        );
+    }
+    anyhow::ensure!(args.angles >= 1, "--angles must be at least 1");
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let opts = pipeline::verify::VerifyOptions {
+        angles: args.angles,
+        spp: args.spp,
+        size: Some([args.size, args.size]),
+        seed: scene.render.seed,
+        fit: false,
+        out_dir: out.with_file_name(format!("{stem}-verify")),
+        verdict: Default::default(),
+        progress: !global.quiet,
+        scene,
+    };
+    pipeline::print_verify::verify_print(&args.design_dir, out, &front, &mirror, &opts)
 }
 
 /// The few lines a person reads after an export.

@@ -307,10 +307,12 @@ pub fn export_design(
 }
 
 /// Records `summary` in `design_dir/design.json` under `print.exports.<file name>`, with the
-/// path relative to the design folder where it lies inside it.
+/// path relative to the design folder where it lies inside it, and `verification` (the
+/// path-traced scores of the design and of the export) under its `verify` key.
 pub fn record_in_design_json(
     design_dir: &Path,
     summary: &ExportSummary,
+    verification: Option<serde_json::Value>,
 ) -> Result<(), ExportError> {
     let path = design_dir.join("design.json");
     let fail = |message: String| ExportError::DesignJson {
@@ -339,6 +341,9 @@ pub fn record_in_design_json(
         .to_string();
     let mut value = serde_json::to_value(summary).map_err(|e| fail(e.to_string()))?;
     value["path"] = serde_json::Value::String(key.clone());
+    if let Some(v) = verification {
+        value["verify"] = v;
+    }
     exports
         .as_object_mut()
         .ok_or_else(|| fail("`print.exports` is not an object".into()))?

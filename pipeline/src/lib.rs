@@ -7,6 +7,7 @@ pub mod bench;
 pub mod demo;
 pub mod eval;
 pub mod nightly;
+pub mod print_verify;
 pub mod suite;
 pub mod verify;
 

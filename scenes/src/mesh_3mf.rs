@@ -8,7 +8,8 @@
 //!
 //! - core 3MF: one mesh object, one build item, the `unit` attribute;
 //! - the Materials and Properties extension: one `m:colorgroup`; with per-vertex colours
-//!   every triangle names the colours of its three corners (`pid`, `p1`, `p2`, `p3`); with a
+//!   every triangle names the colours of its three corners (`pid`, `p1`, `p2`, `p3`; `pid` is
+//!   repeated on each triangle, as lib3mf applies `p1`–`p3` only with it); with a
 //!   [`Painting`] the group is the filament palette and each triangle takes one colour (`p1`);
 //! - metadata: `Title`, `Application`, and `mia:export` with the [`PrintFrame`] line, so that
 //!   [`read_3mf`] converts the file back to scene coordinates.
@@ -199,12 +200,12 @@ pub fn model_xml(content: &ThreeMfContent) -> String {
             let code = triangle_paint_code(k + 1);
             let _ = write!(
                 x,
-                " p1=\"{k}\" paint_color=\"{code}\" slic3rpe:mmu_segmentation=\"{code}\""
+                " pid=\"1\" p1=\"{k}\" paint_color=\"{code}\" slic3rpe:mmu_segmentation=\"{code}\""
             );
         } else if let Some(index) = &corner_index {
             let _ = write!(
                 x,
-                " p1=\"{}\" p2=\"{}\" p3=\"{}\"",
+                " pid=\"1\" p1=\"{}\" p2=\"{}\" p3=\"{}\"",
                 index[t[0] as usize], index[t[1] as usize], index[t[2] as usize]
             );
         }
