@@ -4,13 +4,14 @@ use crate::GlobalArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use pathtracer::{MirrorCoating, RenderSettings};
-use scenes::{read_mesh, sample_angles, Scene, ViewKind};
+use scenes::{sample_angles, Scene, ViewKind};
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
     /// Mesh to render: PLY (ASCII or binary, vertex colours as uchar or float) or OBJ
-    /// (with the `v x y z r g b` colour form), in scene coordinates (metres).
+    /// (with the `v x y z r g b` colour form), in scene coordinates (metres); or a print file
+    /// from `mia export` (3MF, PLY, OBJ), placed back by the frame it records.
     pub mesh: PathBuf,
     /// Scene file (TOML).
     #[arg(long, default_value = "scenes/desk_mirror.toml")]
@@ -115,7 +116,7 @@ pub fn run(global: &GlobalArgs, args: &RenderArgs) -> Result<()> {
     settings.mirror_coating = parse_coating(&args.coating)?;
     let k = args.angles.unwrap_or(scene.viewer.angles);
     anyhow::ensure!(k >= 1, "--angles must be at least 1");
-    let mesh = read_mesh(&args.mesh)?;
+    let mesh = scenes::read_scene_mesh(&args.mesh, scene.object.extent, args.fit)?;
     let angles = sample_angles(&scene.viewer, k, settings.seed);
     let summary = pathtracer::render_scene_with_source(
         &scene,

@@ -7,7 +7,9 @@ use std::path::PathBuf;
 
 #[derive(Args, Debug)]
 pub struct VerifyArgs {
-    /// Mesh to verify (PLY or OBJ, with vertex colours), in scene coordinates; any tool's.
+    /// Mesh to verify (PLY or OBJ, with vertex colours), in scene coordinates; any tool's; or
+    /// a print file from `mia export` (3MF with colours or filaments, PLY, OBJ), placed back
+    /// by the frame it records, so what will be printed is what is verified.
     pub mesh: PathBuf,
     /// Target seen directly.
     #[arg(long)]

@@ -2,8 +2,10 @@
 //! 3MF and OBJ exports at the design's size in millimetres, as one manifold part, slices them,
 //! and with `--filaments 2` and a two-extruder printer the G-code changes tools; lib3mf (the
 //! 3MF Consortium's library, PyPI `lib3mf` in `.venv`, installed by scripts/setup) reads the
-//! colours back. Each consumer that cannot start is skipped with the reason printed.
-//! Added time: about 30–40 s on 2 cores (a 32³ design, two `--info` runs, one slice).
+//! colours back; `mia export --verify` path-traces the design and the painted export side by
+//! side. Each consumer that cannot start is skipped with the reason printed.
+//! Added time: about 40–50 s on 2 cores (a 32³ design, three `--info` runs, one slice, two
+//! small renders).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -249,6 +251,33 @@ fn exports_reach_prusaslicer_and_lib3mf_at_size_standing_in_colour() {
         want.sort();
         assert_eq!(used, want);
     }
+
+    // Verify what will be printed: the design and the painted export, path-traced side by
+    // side (small renders: this checks the path, not the quality).
+    let o = mia()
+        .arg("export")
+        .arg(&dir)
+        .args(["--filaments", "2", "--out"])
+        .arg(&k2)
+        .args([
+            "--verify", "--angles", "1", "--spp", "4", "--size", "64", "--json",
+        ])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_str(&ok(o, "mia export --verify")).unwrap();
+    let (d, e) = (&v["verify"]["design"], &v["verify"]["export"]);
+    let (dss, ess) = (d["ss"].as_f64().unwrap(), e["ss"].as_f64().unwrap());
+    assert!(ess > 0.5 && (dss - ess).abs() < 0.05, "SS {dss} → {ess}");
+    let (dcs, ecs) = (d["cs"].as_f64().unwrap(), e["cs"].as_f64().unwrap());
+    assert!(
+        dcs != ecs,
+        "the quantised colours are rendered: CS {dcs} → {ecs}"
+    );
+    let j = json(&dir.join("design.json"));
+    assert_eq!(
+        j["print"]["exports"]["print/k2.3mf"]["verify"]["export"]["cs"],
+        e["cs"]
+    );
 }
 
 #[test]

@@ -74,7 +74,7 @@ pub fn verify(
     opts: &VerifyOptions,
 ) -> Result<VerifyReport> {
     let scene = &opts.scene;
-    let mesh = scenes::read_mesh(mesh_path)?;
+    let mesh = scenes::read_scene_mesh(mesh_path, scene.object.extent, opts.fit)?;
     let angles = sample_angles(&scene.viewer, opts.angles, opts.seed);
     let mut settings = pathtracer::RenderSettings::from_scene(scene);
     settings.spp = opts.spp;

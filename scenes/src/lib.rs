@@ -50,7 +50,7 @@ pub use mesh_3mf::{
     model_xml, read_3mf, triangle_paint_code, write_3mf, write_3mf_to, Painting, ThreeMfContent,
     FRAME_METADATA,
 };
-pub use mesh_io::{read_mesh, read_obj_from, read_ply_from, MeshError};
+pub use mesh_io::{read_mesh, read_obj_from, read_ply_from, read_scene_mesh, MeshError};
 pub use mesh_vrml::{write_vrml, write_vrml_to};
 pub use print_frame::{FrameError, PrintFrame, PrintUnit, PRINT_FRAME_MARKER};
 pub use scene::{

@@ -39,6 +39,14 @@ pub enum MeshError {
     UnknownFormat { path: PathBuf, extension: String },
     #[error("{path}: VRML files are written for printers but not read back; render the .3mf, .ply or .obj export instead")]
     VrmlNotRead { path: PathBuf },
+    /// A mesh without a recorded print frame that is far too big for the scene: most likely
+    /// millimetres read as metres.
+    #[error("{path}: the mesh is {size:.3} units across but the scene's design volume is {extent} m; it looks like millimetres without a recorded unit. Render the design's design.ply, a file written by `mia export` (which records its unit), or use --fit to scale it into the design volume")]
+    UnitsUnknown {
+        path: PathBuf,
+        size: f32,
+        extent: f32,
+    },
     /// The file is truncated or malformed, or lacks required data.
     #[error("{path}: {message}")]
     Malformed { path: PathBuf, message: String },
@@ -95,6 +103,29 @@ pub fn read_mesh(path: &Path) -> Result<TriangleMesh, MeshError> {
         }
     }
     validated(mesh, path)
+}
+
+/// A scene-coordinate mesh is at most this many design volumes across (millimetres read as
+/// metres are a thousand).
+const MAX_SIZE_IN_VOLUMES: f32 = 30.0;
+
+/// [`read_mesh`] for rendering in a scene whose design volume is `extent` metres across:
+/// refuses a mesh that is far too big to be in metres, unless `fit` (the caller scales it
+/// into the design volume anyway). Files with a recorded frame are converted before.
+pub fn read_scene_mesh(path: &Path, extent: f32, fit: bool) -> Result<TriangleMesh, MeshError> {
+    let mesh = read_mesh(path)?;
+    if !fit {
+        let (lo, hi) = mesh.bounds().expect("a validated mesh has vertices");
+        let size = (hi - lo).max_element();
+        if size > MAX_SIZE_IN_VOLUMES * extent {
+            return Err(MeshError::UnitsUnknown {
+                path: path.to_path_buf(),
+                size,
+                extent,
+            });
+        }
+    }
+    Ok(mesh)
 }
 
 fn validated(mesh: TriangleMesh, path: &Path) -> Result<TriangleMesh, MeshError> {
@@ -577,5 +608,24 @@ property float y\nproperty float z\nelement face 1\nproperty list uchar uint ver
         assert!(e.contains("empty"), "{e}");
         let e = err_of("m.stl", b"solid");
         assert!(e.contains("unknown mesh format"), "{e}");
+        let e = err_of("m.wrl", b"#VRML V2.0 utf8\n");
+        assert!(e.contains("VRML"), "{e}");
+    }
+
+    #[test]
+    fn millimetres_without_a_frame_are_refused_for_a_scene() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("mm.obj");
+        TriangleMesh::cuboid(Vec3::ZERO, Vec3::splat(60.0), None)
+            .write_obj(&p)
+            .unwrap();
+        let e = read_scene_mesh(&p, 0.07, false).unwrap_err().to_string();
+        assert!(e.contains("mm.obj") && e.contains("millimetres"), "{e}");
+        read_scene_mesh(&p, 0.07, true).unwrap();
+        let p = dir.path().join("m.obj");
+        TriangleMesh::cuboid(Vec3::ZERO, Vec3::splat(0.06), None)
+            .write_obj(&p)
+            .unwrap();
+        read_scene_mesh(&p, 0.07, false).unwrap();
     }
 }
