@@ -477,13 +477,16 @@ fn transform_of(attrs: &HashMap<String, String>, path: &Path) -> Result<DAffine3
     }
 }
 
+/// Flattened build: positions, triangles and each triangle's corner colours.
+type Flat = (Vec<Vec3>, Vec<[u32; 3]>, Vec<Option<[[f32; 3]; 3]>>);
+
 /// Appends object `id` (and its components), transformed by `m`, to the output lists.
 fn flatten(
     model: &Model,
     id: u32,
     m: DAffine3,
     depth: usize,
-    out: &mut (Vec<Vec3>, Vec<[u32; 3]>, Vec<Option<[[f32; 3]; 3]>>),
+    out: &mut Flat,
     path: &Path,
 ) -> Result<(), MeshError> {
     if depth > 16 {
