@@ -32,6 +32,7 @@ mod error;
 mod geometry;
 mod mesh;
 mod mesh_3mf;
+mod mesh_3mf_read;
 mod mesh_io;
 mod mesh_vrml;
 mod print_frame;
@@ -47,9 +48,10 @@ pub use error::{FieldProblem, SceneError};
 pub use geometry::{reflect_direction, reflect_point, MirrorPlane};
 pub use mesh::{linear_to_srgb, srgb_to_linear, MeshDefect, PlyColours, TriangleMesh};
 pub use mesh_3mf::{
-    model_xml, read_3mf, triangle_paint_code, write_3mf, write_3mf_to, Painting, ThreeMfContent,
+    model_xml, triangle_paint_code, write_3mf, write_3mf_to, Painting, ThreeMfContent,
     FRAME_METADATA,
 };
+pub use mesh_3mf_read::read_3mf;
 pub use mesh_io::{read_mesh, read_obj_from, read_ply_from, read_scene_mesh, MeshError};
 pub use mesh_vrml::{write_vrml, write_vrml_to};
 pub use print_frame::{FrameError, PrintFrame, PrintUnit, PRINT_FRAME_MARKER};

@@ -71,7 +71,7 @@ pub fn read_mesh(path: &Path) -> Result<TriangleMesh, MeshError> {
         .unwrap_or_default();
     match extension.as_str() {
         "3mf" => {
-            let mesh = crate::mesh_3mf::read_3mf(path)?;
+            let mesh = crate::mesh_3mf_read::read_3mf(path)?;
             return validated(mesh, path);
         }
         "wrl" | "vrml" => {
