@@ -19,10 +19,11 @@
 //! [`PlyColors::LinearFloat`]: crate::mesh::PlyColors::LinearFloat
 
 use crate::mesh::{linear_to_srgb, TriangleMesh};
+use crate::print_frame::PrintFrame;
 use glam::Vec3;
 use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{Property, PropertyAccess, PropertyAccessResult};
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 /// Why a mesh file could not be read.
@@ -34,8 +35,18 @@ pub enum MeshError {
         #[source]
         source: std::io::Error,
     },
-    #[error("{path}: unknown mesh format (extension `{extension}`); expected .ply or .obj")]
+    #[error("{path}: unknown mesh format (extension `{extension}`); expected .ply, .obj or .3mf")]
     UnknownFormat { path: PathBuf, extension: String },
+    #[error("{path}: VRML files are written for printers but not read back; render the .3mf, .ply or .obj export instead")]
+    VrmlNotRead { path: PathBuf },
+    /// A mesh without a recorded print frame that is far too big for the scene: most likely
+    /// millimetres read as metres.
+    #[error("{path}: the mesh is {size:.3} units across but the scene's design volume is {extent} m; it looks like millimetres without a recorded unit. Render the design's design.ply, a file written by `mia export` (which records its unit), or use --fit to scale it into the design volume")]
+    UnitsUnknown {
+        path: PathBuf,
+        size: f32,
+        extent: f32,
+    },
     /// The file is truncated or malformed, or lacks required data.
     #[error("{path}: {message}")]
     Malformed { path: PathBuf, message: String },
@@ -44,12 +55,32 @@ pub enum MeshError {
     Invalid { path: PathBuf, message: String },
 }
 
-/// Reads a PLY or OBJ file (chosen by extension, case-insensitive) and validates it.
+/// How many leading bytes of a PLY/OBJ file are searched for a recorded print frame.
+const FRAME_SEARCH_BYTES: u64 = 4096;
+
+/// Reads a PLY, OBJ or 3MF file (chosen by extension, case-insensitive) and validates it.
+///
+/// The mesh is returned in scene coordinates. A file written by `mia export` (millimetres,
+/// z up) records its [`PrintFrame`] (3MF metadata, a comment line in PLY/OBJ) and is converted
+/// back; a PLY/OBJ without that line is taken as scene coordinates, as the design writes
+/// them; a 3MF without it is refused (see [`crate::read_3mf`]).
 pub fn read_mesh(path: &Path) -> Result<TriangleMesh, MeshError> {
     let extension = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .unwrap_or_default();
+    match extension.as_str() {
+        "3mf" => {
+            let mesh = crate::mesh_3mf_read::read_3mf(path)?;
+            return validated(mesh, path);
+        }
+        "wrl" | "vrml" => {
+            return Err(MeshError::VrmlNotRead {
+                path: path.to_path_buf(),
+            })
+        }
+        _ => {}
+    }
     let file = std::fs::File::open(path).map_err(|source| MeshError::Io {
         path: path.to_path_buf(),
         source,
@@ -65,11 +96,61 @@ pub fn read_mesh(path: &Path) -> Result<TriangleMesh, MeshError> {
             })
         }
     };
+    let mut mesh = mesh;
+    if let Some(frame) = recorded_frame(path)? {
+        for p in &mut mesh.positions {
+            *p = frame.to_scene(*p);
+        }
+    }
+    validated(mesh, path)
+}
+
+/// A scene-coordinate mesh is at most this many design volumes across (millimetres read as
+/// metres are a thousand).
+const MAX_SIZE_IN_VOLUMES: f32 = 30.0;
+
+/// [`read_mesh`] for rendering in a scene whose design volume is `extent` metres across:
+/// refuses a mesh that is far too big to be in metres, unless `fit` (the caller scales it
+/// into the design volume anyway). Files with a recorded frame are converted before.
+pub fn read_scene_mesh(path: &Path, extent: f32, fit: bool) -> Result<TriangleMesh, MeshError> {
+    let mesh = read_mesh(path)?;
+    if !fit {
+        let (lo, hi) = mesh.bounds().expect("a validated mesh has vertices");
+        let size = (hi - lo).max_element();
+        if size > MAX_SIZE_IN_VOLUMES * extent {
+            return Err(MeshError::UnitsUnknown {
+                path: path.to_path_buf(),
+                size,
+                extent,
+            });
+        }
+    }
+    Ok(mesh)
+}
+
+fn validated(mesh: TriangleMesh, path: &Path) -> Result<TriangleMesh, MeshError> {
     mesh.validate().map_err(|defect| MeshError::Invalid {
         path: path.to_path_buf(),
         message: defect.to_string(),
     })?;
     Ok(mesh)
+}
+
+/// The print frame recorded in the first bytes of a PLY/OBJ file, if any.
+fn recorded_frame(path: &Path) -> Result<Option<PrintFrame>, MeshError> {
+    let io_err = |source| MeshError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .map_err(io_err)?
+        .take(FRAME_SEARCH_BYTES)
+        .read_to_end(&mut head)
+        .map_err(io_err)?;
+    PrintFrame::find_in(&head)
+        .transpose()
+        .map_err(|e| malformed(path, e.to_string()))
 }
 
 /// How a colour property is stored, which decides how it is converted to sRGB in [0, 1].
@@ -527,5 +608,24 @@ property float y\nproperty float z\nelement face 1\nproperty list uchar uint ver
         assert!(e.contains("empty"), "{e}");
         let e = err_of("m.stl", b"solid");
         assert!(e.contains("unknown mesh format"), "{e}");
+        let e = err_of("m.wrl", b"#VRML V2.0 utf8\n");
+        assert!(e.contains("VRML"), "{e}");
+    }
+
+    #[test]
+    fn millimetres_without_a_frame_are_refused_for_a_scene() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("mm.obj");
+        TriangleMesh::cuboid(Vec3::ZERO, Vec3::splat(60.0), None)
+            .write_obj(&p)
+            .unwrap();
+        let e = read_scene_mesh(&p, 0.07, false).unwrap_err().to_string();
+        assert!(e.contains("mm.obj") && e.contains("millimetres"), "{e}");
+        read_scene_mesh(&p, 0.07, true).unwrap();
+        let p = dir.path().join("m.obj");
+        TriangleMesh::cuboid(Vec3::ZERO, Vec3::splat(0.06), None)
+            .write_obj(&p)
+            .unwrap();
+        read_scene_mesh(&p, 0.07, false).unwrap();
     }
 }
