@@ -37,6 +37,40 @@ pub enum AovError {
     MissingChannel { path: PathBuf, channel: String },
     #[error("{path}: cannot write: {message}")]
     Write { path: PathBuf, message: String },
+    #[error("{path}: the EXR declares {samples} samples ({pixels} pixels), more than the {MAX_AOV_SAMPLES} (1 GiB as f32) a render's AOVs may have")]
+    TooLarge {
+        path: PathBuf,
+        samples: u64,
+        pixels: u64,
+    },
+}
+
+/// Most samples (pixels × channels over every layer) an EXR may declare before it is read:
+/// 2²⁸, 1 GiB as f32 (a 4096² render with all 15 channels fits). The exr crate allocates
+/// what the header declares, so a crafted header asked for 86 GB and aborted the process
+/// (fuzz input fuzz/artifacts/exr_aovs/crash-58ab5d28…).
+pub const MAX_AOV_SAMPLES: u64 = 1 << 28;
+
+/// Refuses a file whose header declares more than [`MAX_AOV_SAMPLES`], from the header alone.
+fn check_declared_size(path: &Path) -> std::result::Result<(), AovError> {
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| AovError::Read {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let (mut samples, mut pixels) = (0u64, 0u64);
+    for h in &meta.headers {
+        let px = (h.layer_size.0 as u64).saturating_mul(h.layer_size.1 as u64);
+        pixels = pixels.saturating_add(px);
+        samples = samples.saturating_add(px.saturating_mul(h.channels.list.len() as u64));
+    }
+    if samples > MAX_AOV_SAMPLES {
+        return Err(AovError::TooLarge {
+            path: path.to_path_buf(),
+            samples,
+            pixels,
+        });
+    }
+    Ok(())
 }
 
 /// Every channel of the layout, in the order of [`Aovs`]' fields.
@@ -183,6 +217,7 @@ impl Aovs {
 /// Reads the AOVs of an EXR written by [`Aovs::write_exr`] (or by any tool that writes the
 /// same channel names); a missing channel is an error naming it.
 pub fn read_aovs(path: &Path) -> std::result::Result<Aovs, AovError> {
+    check_declared_size(path)?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -229,6 +264,7 @@ pub struct TagAlbedo {
 /// that hold only these channels (the reports read EXRs written by other tools too). A
 /// missing tag is an error naming the channel; missing albedo is `None`.
 pub fn read_tag_albedo(path: &Path, view: ViewKind) -> std::result::Result<TagAlbedo, AovError> {
+    check_declared_size(path)?;
     let image = read_all_flat_layers_from_file(path).map_err(|e| AovError::Read {
         path: path.to_path_buf(),
         message: e.to_string(),

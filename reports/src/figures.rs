@@ -203,6 +203,37 @@ pub fn time_per_grid(records: &[&BenchRecord], cfg: &ReportConfig) -> Result<Fig
     })
 }
 
+/// The report's plots of the successful records `ok`: SS over elevation, the SS and NL
+/// distributions and the design time per grid size.
+pub fn record_figures_of(
+    ok: &[&BenchRecord],
+    cfg: &ReportConfig,
+) -> Result<Vec<Figure>, ReportError> {
+    let mut figs = Vec::new();
+    if let Some(f) = ss_over_elevation(ok, cfg)? {
+        figs.push(f);
+    }
+    if !ok.is_empty() {
+        figs.push(distribution(ok, Metric::Ss, cfg)?);
+        figs.push(distribution(ok, Metric::Nl, cfg)?);
+        figs.push(time_per_grid(ok, cfg)?);
+    }
+    Ok(figs)
+}
+
+/// The SVG text of every plot the report draws of `records` (the failed ones left out, as
+/// in the report); for the fuzz target of results.jsonl and for tests.
+pub fn record_figures(
+    records: &[BenchRecord],
+    cfg: &ReportConfig,
+) -> Result<Vec<String>, ReportError> {
+    let ok: Vec<&BenchRecord> = records.iter().filter(|r| r.error.is_none()).collect();
+    Ok(record_figures_of(&ok, cfg)?
+        .into_iter()
+        .map(|f| f.svg)
+        .collect())
+}
+
 /// Short x label of a history entry: the date's `MM-DD` (or the whole text when it is not ISO).
 fn night_label(e: &HistoryEntry) -> String {
     e.date

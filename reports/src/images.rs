@@ -31,6 +31,7 @@ impl From<AovError> for ImageError {
             AovError::Read { message, .. } | AovError::Write { message, .. } => {
                 ImageError::Exr(message)
             }
+            e @ AovError::TooLarge { .. } => ImageError::Exr(e.to_string()),
         }
     }
 }

@@ -41,6 +41,7 @@ mod xml;
 
 pub use config::{ConfigError, RegressionConfig, ReportConfig};
 pub use error::ReportError;
+pub use figures::record_figures;
 pub use history::{HistoryEntry, Regression};
 pub use meta::{iso_from_unix, utc_now_iso, RunMeta};
 pub use report::{write_report, write_report_from, write_report_with, ReportSummary};

@@ -4,7 +4,7 @@
 use crate::config::ReportConfig;
 use crate::error::ReportError;
 use crate::figures::{self, Figure};
-use crate::history::{self, HistoryEntry, Metric, Regression};
+use crate::history::{self, HistoryEntry, Regression};
 use crate::html::{esc, rel_url};
 use crate::meta::RunMeta;
 use crate::{gallery, images, page, summary};
@@ -123,15 +123,7 @@ pub fn write_report_from(
     };
 
     // Plots.
-    let mut figs: Vec<Figure> = Vec::new();
-    if let Some(f) = figures::ss_over_elevation(&ok, cfg)? {
-        figs.push(f);
-    }
-    if !ok.is_empty() {
-        figs.push(figures::distribution(&ok, Metric::Ss, cfg)?);
-        figs.push(figures::distribution(&ok, Metric::Nl, cfg)?);
-        figs.push(figures::time_per_grid(&ok, cfg)?);
-    }
+    let figs: Vec<Figure> = figures::record_figures_of(&ok, cfg)?;
     let hist_figs = match &history_entries {
         Some(entries) => figures::history_plots(entries, &regressions, cfg)?,
         None => Vec::new(),
@@ -339,6 +331,7 @@ fn css_rgb(c: [u8; 4]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::history::Metric;
     use crate::synthetic::{write_bench, SyntheticBench};
     use crate::xml::check_well_formed;
 

@@ -72,6 +72,31 @@ fn bad(path: &Path, message: impl Into<String>) -> DesignError {
     }
 }
 
+/// The checkpoint of the design folder `dir` to resume from; a clear error when there is
+/// nothing to resume (no such folder, or a run stopped before its first checkpoint).
+pub fn in_folder(dir: &Path) -> Result<PathBuf, DesignError> {
+    let path = dir.join(FILE_NAME);
+    if path.is_file() {
+        return Ok(path);
+    }
+    let message = if !dir.is_dir() {
+        "nothing to resume: no such folder".to_string()
+    } else {
+        format!(
+            "nothing to resume: the folder has no checkpoint (a design writes its first one \
+             after `output.checkpoint_every` iterations or `output.checkpoint_every_s` seconds, \
+             {} and {} s by default, so a run stopped earlier left none); start the design \
+             again without --resume",
+            crate::OutputConfig::default().checkpoint_every,
+            crate::OutputConfig::default().checkpoint_every_s
+        )
+    };
+    Err(DesignError::Resume {
+        path: dir.to_path_buf(),
+        message,
+    })
+}
+
 /// Reads the header only (for filling in command-line defaults).
 pub fn read_header(path: &Path) -> Result<(CheckpointHeader, Vec<u8>, usize), DesignError> {
     let bytes =
@@ -79,10 +104,13 @@ pub fn read_header(path: &Path) -> Result<(CheckpointHeader, Vec<u8>, usize), De
     if bytes.len() < 16 || &bytes[..8] != MAGIC {
         return Err(bad(path, "not a mia design checkpoint"));
     }
-    let hlen = u64::from_le_bytes(bytes[8..16].try_into().unwrap()) as usize;
-    if bytes.len() < 16 + hlen {
+    let hlen = u64::from_le_bytes(bytes[8..16].try_into().unwrap());
+    // Compared without adding: a header length near 2⁶⁴ made `16 + hlen` wrap (fuzz input
+    // fuzz/artifacts/checkpoint/crash-dbd3f949…).
+    if hlen > (bytes.len() - 16) as u64 {
         return Err(bad(path, "the checkpoint is truncated"));
     }
+    let hlen = hlen as usize;
     let header: CheckpointHeader = serde_json::from_slice(&bytes[16..16 + hlen])
         .map_err(|e| bad(path, format!("unreadable checkpoint header: {e}")))?;
     Ok((header, bytes, 16 + hlen))
