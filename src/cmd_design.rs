@@ -79,7 +79,7 @@ fn load_scene(path: Option<&Path>) -> Result<Scene> {
 
 pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
     let header = match &args.resume {
-        Some(dir) => Some(checkpoint::read_header(&dir.join(checkpoint::FILE_NAME))?.0),
+        Some(dir) => Some(checkpoint::read_header(&checkpoint::in_folder(dir)?)?.0),
         None => None,
     };
     let mut cfg = match (&args.config, &header) {

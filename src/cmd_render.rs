@@ -12,9 +12,10 @@ pub struct RenderArgs {
     /// Mesh to render: PLY (ASCII or binary, vertex colours as uchar or float) or OBJ
     /// (with the `v x y z r g b` colour form), in scene coordinates (metres).
     pub mesh: PathBuf,
-    /// Scene file (TOML).
-    #[arg(long, default_value = "scenes/desk_mirror.toml")]
-    pub scene: PathBuf,
+    /// Scene file (TOML; default: scenes/desk_mirror.toml, or the built-in copy of it when
+    /// that file is not in the working directory).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
     /// Output folder for angleNN_VIEW.exr/.png and render.json.
     #[arg(long)]
     pub out: PathBuf,
@@ -94,7 +95,10 @@ fn parse_coating(s: &str) -> Result<MirrorCoating> {
 }
 
 pub fn run(global: &GlobalArgs, args: &RenderArgs) -> Result<()> {
-    let scene = Scene::load(&args.scene)?;
+    let scene = match &args.scene {
+        Some(p) => Scene::load(p)?,
+        None => pipeline::demo::default_scene()?,
+    };
     let mut settings = RenderSettings::from_scene(&scene);
     if let Some(spp) = args.spp {
         anyhow::ensure!(spp >= 1, "--spp must be at least 1");

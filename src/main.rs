@@ -38,7 +38,7 @@ pub struct GlobalArgs {
     /// Print nothing but errors and warnings (no progress bars, no tables).
     #[arg(long, short, global = true)]
     pub quiet: bool,
-    /// Worker threads (default: all cores).
+    /// Worker threads, 1 to 256 (default: all cores).
     #[arg(long, global = true, value_name = "N")]
     pub threads: Option<usize>,
 }
@@ -106,9 +106,17 @@ pub struct SceneCheckArgs {
     pub seed: Option<u64>,
 }
 
+/// The most worker threads `--threads` accepts: far more than any machine this runs on has
+/// cores, few enough that starting them costs milliseconds (10,000 threads made a 16 px
+/// render take a minute).
+pub const MAX_THREADS: usize = 256;
+
 fn run(cli: Cli) -> Result<()> {
     if let Some(n) = cli.global.threads {
-        anyhow::ensure!(n >= 1, "--threads must be at least 1");
+        anyhow::ensure!(
+            (1..=MAX_THREADS).contains(&n),
+            "--threads must be between 1 and {MAX_THREADS} (got {n})"
+        );
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()
@@ -134,7 +142,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", pipeline::error_text(&e));
             ExitCode::from(1)
         }
     }

@@ -38,14 +38,20 @@ impl Default for SegmentConfig {
     }
 }
 
+/// Largest target picture, in pixels (8192²): a design resamples its targets to a few hundred
+/// pixels across, and a larger picture would need gigabytes to decode and segment.
+pub const MAX_TARGET_PIXELS: u64 = 8192 * 8192;
+
 /// Errors of target loading; each names the file and what is wrong.
 #[derive(Debug, thiserror::Error)]
 pub enum TargetError {
-    #[error("{path}: cannot read image: {source}")]
-    Io {
+    #[error("{path}: cannot read image: {message}")]
+    Io { path: PathBuf, message: String },
+    #[error("{path}: the image is {width}×{height} pixels, more than a target may have ({} megapixels, 8192×8192); scale it down (a design uses a few hundred pixels across)", MAX_TARGET_PIXELS / 1_000_000)]
+    TooLarge {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        width: u32,
+        height: u32,
     },
     #[error("{path}: not a readable PNG/JPEG/WebP image (corrupt or unsupported): {message}")]
     Decode { path: PathBuf, message: String },
@@ -142,19 +148,33 @@ struct Source {
 }
 
 fn decode(path: &Path) -> Result<DynamicImage, TargetError> {
-    let bytes = std::fs::read(path).map_err(|source| TargetError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| TargetError::Decode {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-    reader.decode().map_err(|e| TargetError::Decode {
+    let bytes = std::fs::read(path).map_err(|e| TargetError::Io {
         path: path.to_path_buf(),
         message: e.to_string(),
+    })?;
+    let decode_error = |e: image::ImageError| TargetError::Decode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes.as_slice()))
+            .with_guessed_format()
+            .map_err(|e| decode_error(image::ImageError::IoError(e)))
+    };
+    // The size first (from the header): a valid but huge picture is refused by name, not
+    // called corrupt by the decoder's memory limit.
+    let (width, height) = reader()?.into_dimensions().map_err(decode_error)?;
+    let too_large = || TargetError::TooLarge {
+        path: path.to_path_buf(),
+        width,
+        height,
+    };
+    if u64::from(width) * u64::from(height) > MAX_TARGET_PIXELS {
+        return Err(too_large());
+    }
+    reader()?.decode().map_err(|e| match e {
+        image::ImageError::Limits(_) => too_large(),
+        e => decode_error(e),
     })
 }
 

@@ -30,6 +30,7 @@ mod ss;
 mod stats;
 mod tables;
 mod topology;
+mod validity;
 mod view;
 
 pub use cs::{colour_difference, colour_error};
@@ -51,6 +52,7 @@ pub use tables::{
     ABLATION_CONFIGS, MAIN_CONFIGS, REFERENCE_CONFIG,
 };
 pub use topology::{Edge, Topology};
+pub use validity::{checked, out_of_range, MAX_RSS_BYTES, MAX_TIME_S};
 pub use view::{
     evaluate_view, evaluate_view_with, summarize, MetricsConfig, ViewScores, ViewSummary,
 };

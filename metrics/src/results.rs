@@ -110,7 +110,8 @@ pub fn read_results_jsonl(path: &Path) -> Result<Vec<BenchRecord>, MetricsError>
             continue;
         }
         match serde_json::from_str(line) {
-            Ok(r) => records.push(r),
+            // Out-of-range values make an error record (see the validity module).
+            Ok(r) => records.push(crate::validity::checked(r)),
             // A last line without its newline was torn by a killed run: the bench appends
             // whole lines, so it is skipped rather than failing the whole file.
             Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {}
@@ -169,8 +170,13 @@ pub fn append_result(path: &Path, record: &BenchRecord) -> Result<(), MetricsErr
             path: path.to_path_buf(),
             message: format!("cannot open for appending: {e}"),
         })?;
-    f.write_all(line.as_bytes()).map_err(io)?;
-    f.sync_data().map_err(io)?;
+    // On a failed write (a full disk) the file is cut back to its earlier records, so no torn
+    // line is left for the next reader.
+    let before = f.metadata().map_err(io)?.len();
+    if let Err(e) = f.write_all(line.as_bytes()).and_then(|()| f.sync_data()) {
+        let _ = f.set_len(before);
+        return Err(io(e));
+    }
     Ok(())
 }
 

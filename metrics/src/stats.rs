@@ -57,7 +57,8 @@ pub fn mean_ci(values: &[f64]) -> Option<MeanCi> {
 }
 
 /// Two-sided p-value of a paired t-test of `a` against `b` (same length, pair `i` is
-/// `(a[i], b[i])`). `None` with fewer than two pairs. When every difference is the same the
+/// `(a[i], b[i])`). `None` with fewer than two pairs, or when the values are so large that
+/// the statistic overflows. When every difference is the same the
 /// statistic is undefined: p is 1 if they are all zero (no difference) and 0 otherwise (a
 /// constant shift on every pair).
 pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<f64> {
@@ -68,6 +69,11 @@ pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<f64> {
     }
     let (mean, sd) = mean_sd(&d)?;
     let sd = sd?;
+    // Values so large that their differences or spread overflow have no test (statrs
+    // panics on a NaN statistic).
+    if !(mean.is_finite() && sd.is_finite()) {
+        return None;
+    }
     // Differences equal up to rounding count as constant.
     let scale = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if sd <= 1e-12 * scale.max(f64::MIN_POSITIVE) {
@@ -79,6 +85,9 @@ pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<f64> {
     }
     let n = d.len() as f64;
     let t = mean / (sd / n.sqrt());
+    if !t.is_finite() {
+        return None;
+    }
     let dist = StudentsT::new(0.0, 1.0, n - 1.0).expect("n − 1 ≥ 1 degrees of freedom");
     Some((2.0 * dist.sf(t.abs())).min(1.0))
 }
@@ -128,5 +137,17 @@ mod tests {
         assert_eq!(paired_t_test(&[1.0], &[2.0]), None);
         assert_eq!(paired_t_test(&[1.0, 2.0], &[1.0, 2.0]), Some(1.0));
         assert_eq!(paired_t_test(&[1.0, 2.0], &[0.5, 1.5]), Some(0.0));
+    }
+
+    #[test]
+    fn huge_values_give_no_test_rather_than_a_panic() {
+        // Issue 16: ss = 1e308 in a results file made statrs panic (XOutOfRange).
+        assert_eq!(
+            paired_t_test(&[1e308, -1e308, 0.5], &[-1e308, 1e308, 0.2]),
+            None
+        );
+        assert_eq!(paired_t_test(&[1e308, 0.9, 0.8], &[0.9, 0.8, 0.7]), None);
+        let m = mean_ci(&[1e308, 1e308]).unwrap();
+        assert!(m.mean.is_infinite());
     }
 }

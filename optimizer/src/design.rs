@@ -105,6 +105,9 @@ pub fn run_design_resumable(
     resume: Option<&Path>,
 ) -> Result<DesignSummary, DesignError> {
     let t_total = Instant::now();
+    // design.json and the checkpoint store the targets' paths: absolute, so `mia eval` and
+    // `--resume` find them from any working directory.
+    let (front, mirror) = (&absolute(front), &absolute(mirror));
     let cfg = config.effective();
     cfg.validate()?;
     let mut scene = scene.clone();
@@ -385,6 +388,11 @@ fn visual_hull_grids(
         density: occ,
         colour,
     })
+}
+
+/// `path` as an absolute path (as it is when the working directory cannot be read).
+fn absolute(path: &Path) -> PathBuf {
+    std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
 /// A fresh optimiser state, or the one in `resume/checkpoint` after checking that it was

@@ -68,6 +68,9 @@ pub enum ConfigError {
 pub(crate) const EVERY_AT_LEAST_ONE: &str =
     "ivp.update_every, pac.every and output.log_every must be at least 1";
 
+pub(crate) const CHECKPOINT_SECONDS: &str =
+    "output.checkpoint_every_s must be a finite number of seconds, 0 or more";
+
 impl From<toml::de::Error> for ConfigError {
     fn from(e: toml::de::Error) -> Self {
         ConfigError::Toml(e)

@@ -169,6 +169,7 @@ where
     };
     let settings = problem.settings();
     let first = state.next_iter;
+    let mut last_checkpoint = std::time::Instant::now();
     for it in first..cfg.iters {
         // Loss values are summed on logged iterations only (the gradients need no sums).
         let logged = it.is_multiple_of(cfg.output.log_every) || it + 1 == cfg.iters;
@@ -192,8 +193,12 @@ where
         let scheduled = cfg.output.checkpoint_every > 0
             && state.next_iter.is_multiple_of(cfg.output.checkpoint_every)
             && state.next_iter < cfg.iters;
-        if stop || scheduled {
+        let timed = cfg.output.checkpoint_every_s > 0.0
+            && last_checkpoint.elapsed().as_secs_f64() >= cfg.output.checkpoint_every_s
+            && state.next_iter < cfg.iters;
+        if stop || scheduled || timed {
             checkpoint(state)?;
+            last_checkpoint = std::time::Instant::now();
         }
         if stop {
             return Ok(false);

@@ -24,7 +24,8 @@ pub fn fit_mesh(mesh: &TriangleMesh, volume: &scenes::ObjectVolume) -> TriangleM
     out
 }
 
-/// Warnings, with numbers, about a mesh placed in a scene: no vertex colours, vertices on or
+/// Warnings, with numbers, about a mesh placed in a scene: no vertex colours, no area (every
+/// triangle degenerate), vertices on or
 /// behind the mirror's plane (inside its rim: the mesh cuts the mirror), vertices outside the
 /// room or sunk into the table top.
 pub fn mesh_warnings(scene: &Scene, mesh: &TriangleMesh) -> Vec<String> {
@@ -34,6 +35,31 @@ pub fn mesh_warnings(scene: &Scene, mesh: &TriangleMesh) -> Vec<String> {
         w.push(format!(
             "the mesh has no vertex colours: it is rendered grey (sRGB {:.3})",
             RenderSettings::default().default_object_colour[0]
+        ));
+    }
+    let degenerate = mesh
+        .triangles
+        .iter()
+        .filter(|t| {
+            let p = |k: usize| {
+                mesh.positions
+                    .get(t[k] as usize)
+                    .copied()
+                    .unwrap_or(Vec3::ZERO)
+            };
+            let (ab, ac) = (p(1) - p(0), p(2) - p(0));
+            // Zero area: repeated vertices, or collinear ones to within 1e-6 rad.
+            ab.cross(ac).length() <= 1e-6 * ab.length_squared().max(ac.length_squared())
+        })
+        .count();
+    if degenerate > 0 && degenerate == mesh.triangles.len() {
+        let (lo, hi) = mesh.bounds().unwrap_or((Vec3::ZERO, Vec3::ZERO));
+        w.push(format!(
+            "the mesh has no area: all {degenerate} of its triangles are degenerate (repeated or \
+             collinear vertices; extent {:.3} × {:.3} × {:.3} mm), so it renders nothing",
+            (hi.x - lo.x) * 1e3,
+            (hi.y - lo.y) * 1e3,
+            (hi.z - lo.z) * 1e3
         ));
     }
     let plane = scene.mirror_plane();

@@ -190,8 +190,12 @@ pub fn render_scene_with_source(
     };
     // Through a JSON value, so the keys come out in serde_json's map order, as render.json's
     // always have.
-    let json = serde_json::to_value(&summary).expect("the render summary serialises");
-    let text = serde_json::to_string_pretty(&json).expect("JSON values serialise");
+    let unserialisable = |e: serde_json::Error| RenderError::Io {
+        path: summary.render_json.clone(),
+        message: format!("cannot write the render summary: {e}"),
+    };
+    let json = serde_json::to_value(&summary).map_err(unserialisable)?;
+    let text = serde_json::to_string_pretty(&json).map_err(unserialisable)?;
     scenes::atomic::write_bytes(&summary.render_json, text.as_bytes()).map_err(|e| {
         RenderError::Io {
             path: summary.render_json.clone(),

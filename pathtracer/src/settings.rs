@@ -90,8 +90,12 @@ impl RenderSettings {
         if self.spp == 0 {
             p.push("spp must be at least 1".to_string());
         }
-        if self.max_depth == 0 {
-            p.push("max_depth must be at least 1".to_string());
+        if self.max_depth == 0 || self.max_depth > scenes::MAX_DEPTH {
+            p.push(format!(
+                "max_depth {} must lie in 1..={}",
+                self.max_depth,
+                scenes::MAX_DEPTH
+            ));
         }
         if let Some([w, h]) = self.size {
             if w == 0 || h == 0 || w > 16384 || h > 16384 {

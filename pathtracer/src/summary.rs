@@ -27,6 +27,19 @@ fn file_name<S: Serializer>(path: &Path, s: S) -> Result<S::Ok, S::Error> {
         .serialize(s)
 }
 
+/// A path as JSON text; invalid UTF-8 becomes U+FFFD (serde's own `Path` serialisation
+/// fails on it, and a render must not fail for its file name).
+fn lossy<S: Serializer>(path: &Path, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&path.to_string_lossy())
+}
+
+fn lossy_option<S: Serializer>(path: &Option<PathBuf>, s: S) -> Result<S::Ok, S::Error> {
+    match path {
+        Some(p) => s.serialize_some(&p.to_string_lossy()),
+        None => s.serialize_none(),
+    }
+}
+
 /// render.json's `exposure`: how the exposure was chosen, in words.
 fn exposure_words<S: Serializer>(automatic: &bool, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(if *automatic {
@@ -40,10 +53,13 @@ fn exposure_words<S: Serializer>(automatic: &bool, s: S) -> Result<S::Ok, S::Err
 /// file's order; renamed fields keep the file's keys).
 #[derive(Debug, Clone, Serialize)]
 pub struct RenderSummary {
-    /// The scene file, when the scene was loaded from one.
+    /// The scene file, when the scene was loaded from one (informative: a path that is not
+    /// UTF-8 is written with U+FFFD for its invalid bytes; no reader opens it).
+    #[serde(serialize_with = "lossy_option")]
     pub scene: Option<PathBuf>,
     pub scene_name: String,
-    /// The mesh file (`<mesh>` when the caller gave none).
+    /// The mesh file (`<mesh>` when the caller gave none), written as `scene` is.
+    #[serde(serialize_with = "lossy")]
     pub mesh: PathBuf,
     pub mesh_triangles: usize,
     /// Whether the mesh was fitted into the design volume.

@@ -134,8 +134,8 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
         grid: suite.grid,
         iters: suite.iters.unwrap_or(0),
         seed: suite.seed,
-        front: job.pair.front.display().to_string(),
-        mirror: job.pair.mirror.display().to_string(),
+        front: crate::record_path(out_dir, &job.pair.front),
+        mirror: crate::record_path(out_dir, &job.pair.mirror),
         ss: 0.0,
         cs: None,
         nl: 0.0,
@@ -219,9 +219,10 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
         Ok(())
     })();
     if let Err(e) = result {
-        record.error = Some(format!("{e:#}"));
+        record.error = Some(crate::error_text(&e));
     }
-    record
+    // A value out of its range (a NaN would not even survive the JSON line) fails the job.
+    metrics::checked(record)
 }
 
 /// Runs a suite file (or one shard of it).

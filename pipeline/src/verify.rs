@@ -32,6 +32,25 @@ impl Default for VerdictConfig {
     }
 }
 
+impl VerdictConfig {
+    /// Every threshold must be a number in [0, 1] (the metrics' range; NaN compares false
+    /// with everything, so it would pass any view). The first bad one, named.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("good_ss", self.good_ss),
+            ("poor_ss (--min-ss)", self.poor_ss),
+            ("noisy_nl", self.noisy_nl),
+            ("wrong_cs", self.wrong_cs),
+        ] {
+            anyhow::ensure!(
+                (0.0..=1.0).contains(&v),
+                "verdict threshold {name} must be a number in [0, 1], not {v}"
+            );
+        }
+        Ok(())
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct VerifyOptions {
     pub scene: Scene,
@@ -73,6 +92,7 @@ pub fn verify(
     mirror: &Path,
     opts: &VerifyOptions,
 ) -> Result<VerifyReport> {
+    opts.verdict.validate()?;
     let scene = &opts.scene;
     let mesh = scenes::read_mesh(mesh_path)?;
     let angles = sample_angles(&scene.viewer, opts.angles, opts.seed);

@@ -269,14 +269,47 @@ pub fn load(history: &Path) -> Result<Vec<HistoryEntry>, ReportError> {
         if line.trim().is_empty() {
             continue;
         }
-        let entry = serde_json::from_str(line).map_err(|e| ReportError::Parse {
+        let entry: HistoryEntry = serde_json::from_str(line).map_err(|e| ReportError::Parse {
             path: history.to_path_buf(),
             line: i + 1,
             message: format!("not a history entry: {e}"),
         })?;
+        if let Some(problem) = out_of_range(&entry) {
+            return Err(ReportError::Parse {
+                path: history.to_path_buf(),
+                line: i + 1,
+                message: problem,
+            });
+        }
         entries.push(entry);
     }
     Ok(entries)
+}
+
+/// The first value of `entry` that the history plots cannot show: a mean outside its
+/// metric's range (SS, CS, NL, SL in [0, 1]; time in [0, `metrics::MAX_TIME_S`]) or a
+/// half width that is negative, not finite or a thousand times wider than that range.
+fn out_of_range(entry: &HistoryEntry) -> Option<String> {
+    for (config, stats) in &entry.configs {
+        for metric in Metric::ALL {
+            let Some(m) = stats.get(metric) else { continue };
+            let hi = if metric == Metric::Time {
+                metrics::MAX_TIME_S
+            } else {
+                1.0
+            };
+            // A half width may exceed the range (few pairs, wide spread), not by orders.
+            for (what, v, top) in [("mean", m.mean, hi), ("ci95", m.ci95, 1e3 * hi)] {
+                if !(v.is_finite() && (0.0..=top).contains(&v)) {
+                    return Some(format!(
+                        "`{config}` {} {what} = {v:e} is out of range (expected in [0, {top}])",
+                        metric.key()
+                    ));
+                }
+            }
+        }
+    }
+    None
 }
 
 /// Appends one entry as a JSON line: reads the whole file, adds the line, writes a temporary
@@ -402,5 +435,23 @@ mod tests {
         std::fs::write(&path, text).unwrap();
         let err = load(&path).unwrap_err().to_string();
         assert!(err.contains("h.jsonl:2:"), "{err}");
+    }
+
+    #[test]
+    fn an_out_of_range_value_is_reported_not_plotted() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("h.jsonl");
+        append(&path, &entry("d1", 0.9, 0.05, 60.0)).unwrap();
+        for (bad, needle) in [
+            (entry("d2", 1e300, 0.05, 60.0), "ss mean = 1e300"),
+            (entry("d2", 0.9, 0.05, 1e308), "time mean = 1e308"),
+        ] {
+            let mut text = std::fs::read_to_string(&path).unwrap();
+            text.truncate(text.find('\n').unwrap() + 1);
+            text.push_str(&format!("{}\n", serde_json::to_string(&bad).unwrap()));
+            std::fs::write(&path, text).unwrap();
+            let err = load(&path).unwrap_err().to_string();
+            assert!(err.contains("h.jsonl:2:") && err.contains(needle), "{err}");
+        }
     }
 }

@@ -62,6 +62,22 @@ fn perr(name: &str, e: impl std::fmt::Display) -> ReportError {
     }
 }
 
+/// Refuses an axis whose ends are not finite numbers with lo < hi: plotters' key-point
+/// search never ends on one (issue 16: `time_s = 1e308` hung `mia report`). Records are
+/// range-checked when read (`metrics::validity`), so this is the last line of defence.
+fn check_axes(name: &str, axes: &[(f64, f64)]) -> Result<(), ReportError> {
+    match axes
+        .iter()
+        .find(|(lo, hi)| !(lo.is_finite() && hi.is_finite() && lo < hi))
+    {
+        Some((lo, hi)) => Err(perr(
+            name,
+            format!("axis range {lo:e}..{hi:e} is not a finite, non-empty range"),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// A range that contains `lo..hi` with a margin, never empty.
 fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
@@ -90,6 +106,7 @@ pub fn line_plot(name: &str, plot: &LinePlot, size: (u32, u32)) -> Result<String
         let hi = pts().map(|p| p.y + p.err).fold(0.0, f64::max);
         (0.0, if hi > 0.0 { hi * 1.15 } else { 1.0 })
     });
+    check_axes(name, &[(x0, x1), (y0, y1)])?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
@@ -190,6 +207,7 @@ pub fn distribution_plot(
     size: (u32, u32),
 ) -> Result<String, ReportError> {
     const HALF_BOX: f64 = 0.28;
+    check_axes(name, &[y_range])?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();

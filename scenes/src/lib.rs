@@ -45,4 +45,5 @@ pub use scene::{
     Viewer,
 };
 pub use silhouette::mesh_silhouette;
+pub use validate::{MAX_DEPTH, MAX_LENGTH_M, MAX_RADIANCE};
 pub use views::{viewer_direction, virtual_camera, View, ViewKind, ViewSet};

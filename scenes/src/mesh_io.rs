@@ -196,6 +196,26 @@ fn invalid(path: &Path, message: impl Into<String>) -> MeshError {
     }
 }
 
+/// The PLY parser's message for people: its first line (for example `Line 3: Couldn't parse
+/// line.`) and the offending text, without the grammar's internals (`ParseError { location:
+/// LineCol … }`) that ply-rs-bw appends on further lines.
+fn ply_message(e: &ply_rs_bw::parser::ParseError) -> String {
+    let text = e.to_string();
+    let mut lines = text.lines();
+    let mut out = lines.next().unwrap_or_default().trim().to_string();
+    let quoted = lines.map(str::trim).find_map(|l| {
+        l.strip_prefix("String: ")
+            .or_else(|| l.strip_prefix("Value: "))
+    });
+    if let Some(q) = quoted {
+        let q = q.trim().trim_matches('\'').trim();
+        let short: String = q.chars().take(60).collect();
+        let more = if q.chars().count() > 60 { "…" } else { "" };
+        out.push_str(&format!(" (text: `{short}{more}`)"));
+    }
+    out
+}
+
 /// Reads a PLY stream; `path` is used in messages only.
 pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh, MeshError> {
     let mut reader = ply_rs_bw::parser::Reader::new(source);
@@ -203,7 +223,7 @@ pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh,
     let face_parser = Parser::<PlyFace>::new();
     let header = vertex_parser
         .read_header(&mut reader)
-        .map_err(|e| malformed(path, format!("malformed PLY header: {e}")))?;
+        .map_err(|e| malformed(path, format!("malformed PLY header: {}", ply_message(&e))))?;
     let mut vertices: Option<Vec<PlyVertex>> = None;
     let mut faces: Option<Vec<PlyFace>> = None;
     for element in header.elements.values() {
@@ -211,8 +231,10 @@ pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh,
             malformed(
                 path,
                 format!(
-                    "truncated or malformed PLY data in element `{}` ({} declared): {e}",
-                    element.name, element.count
+                    "truncated or malformed PLY data in element `{}` ({} declared): {}",
+                    element.name,
+                    element.count,
+                    ply_message(&e)
                 ),
             )
         };

@@ -7,7 +7,7 @@
 use crate::camera::Projection;
 use crate::error::{FieldProblem, SceneError};
 use crate::geometry::MirrorPlane;
-use crate::validate::{find_line, Validator};
+use crate::validate::{find_line, Validator, MAX_DEPTH};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -447,11 +447,19 @@ impl Scene {
         if r.spp == 0 {
             v.push("render.spp", "must be at least 1".into());
         }
-        if r.max_depth == 0 {
-            v.push("render.max_depth", "must be at least 1".into());
+        if r.max_depth == 0 || r.max_depth > MAX_DEPTH {
+            v.push(
+                "render.max_depth",
+                format!("{} must lie in 1..={MAX_DEPTH}", r.max_depth),
+            );
         }
         if let Some(e) = r.exposure {
-            v.finite("render.exposure", e);
+            if v.finite("render.exposure", e) && e.abs() > 64.0 {
+                v.push(
+                    "render.exposure",
+                    format!("{e} stops: must lie in [−64, 64]"),
+                );
+            }
         }
         v.problems
     }

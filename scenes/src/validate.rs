@@ -2,6 +2,18 @@
 //! best-effort line of a field in the TOML text, so messages can name where it is.
 
 use glam::Vec3;
+
+/// Largest coordinate or length a scene may hold, metres: room scale with a wide margin.
+/// Beyond it f32 positions lose the precision the ray offsets need (1e30 was accepted and
+/// gave black renders).
+pub const MAX_LENGTH_M: f32 = 1000.0;
+/// Largest light or environment radiance per channel: far brighter than any lamp or window
+/// a scene needs, small enough that sums over millions of samples stay finite in f32.
+pub const MAX_RADIANCE: f32 = 1e6;
+/// Longest light path a scene or the render settings may ask for, in segments (the
+/// integrator's cost grows with it; Mitsuba's scenes rarely exceed 100).
+pub const MAX_DEPTH: u32 = 1024;
+
 #[derive(Default)]
 pub(crate) struct Validator {
     pub(crate) problems: Vec<(String, String)>,
@@ -26,11 +38,26 @@ impl Validator {
             );
             return false;
         }
+        if x.abs().max_element() > MAX_LENGTH_M {
+            self.push(
+                field,
+                format!(
+                    "{:?} has a component beyond ±{MAX_LENGTH_M} (scene values are metres at room scale)",
+                    x.to_array()
+                ),
+            );
+            return false;
+        }
         true
     }
     pub(crate) fn positive(&mut self, field: &str, x: f32) {
         if self.finite(field, x) && x <= 0.0 {
             self.push(field, format!("{x} must be greater than zero"));
+        } else if x > MAX_LENGTH_M {
+            self.push(
+                field,
+                format!("{x} m exceeds the largest length a scene may hold, {MAX_LENGTH_M} m"),
+            );
         }
     }
     pub(crate) fn direction(&mut self, field: &str, x: Vec3) {
@@ -45,6 +72,11 @@ impl Validator {
             self.push(field, format!("{c:?} has a negative component"));
         } else if at_most_one && c.iter().any(|&x| x > 1.0) {
             self.push(field, format!("{c:?}: reflectances must lie in [0, 1]"));
+        } else if c.iter().any(|&x| x > MAX_RADIANCE) {
+            self.push(
+                field,
+                format!("{c:?}: a radiance may be at most {MAX_RADIANCE:e} per channel"),
+            );
         }
     }
     pub(crate) fn range(&mut self, field: &str, r: [f32; 2], lo: f32, hi: f32) {

@@ -4,7 +4,7 @@
 
 use super::npy::write_npy;
 use super::preview::{preview_image, write_png};
-use crate::error::{ConfigError, DesignError, EVERY_AT_LEAST_ONE};
+use crate::error::{ConfigError, DesignError, CHECKPOINT_SECONDS, EVERY_AT_LEAST_ONE};
 use crate::grid::GridGeometry;
 use crate::render::Pixel;
 use crate::targets::Target;
@@ -20,6 +20,10 @@ pub struct OutputConfig {
     /// Checkpoint every this many iterations (200; 0: only at the end). A 128³ checkpoint
     /// holds about 100 MB (logits, colours and Adam moments).
     pub checkpoint_every: usize,
+    /// Also checkpoint when this many seconds of wall time have passed since the last one
+    /// (30; 0: by iterations only), so a run killed early at a small grid (where 200
+    /// iterations are most of the run) still leaves something to `--resume`.
+    pub checkpoint_every_s: f64,
     /// Stop after this many iterations in this session, leaving a checkpoint to resume from
     /// (0: run to the end). Splits long runs into slices.
     pub stop_after: usize,
@@ -30,6 +34,7 @@ impl Default for OutputConfig {
         OutputConfig {
             log_every: 10,
             checkpoint_every: 200,
+            checkpoint_every_s: 30.0,
             stop_after: 0,
         }
     }
@@ -39,6 +44,9 @@ impl OutputConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.log_every == 0 {
             return Err(ConfigError::rule(EVERY_AT_LEAST_ONE));
+        }
+        if !(self.checkpoint_every_s.is_finite() && self.checkpoint_every_s >= 0.0) {
+            return Err(ConfigError::rule(CHECKPOINT_SECONDS));
         }
         Ok(())
     }
