@@ -455,14 +455,9 @@ mod tests {
         let mut better = s1.entry.clone();
         better.date = "2026-12-13T07:00:00Z".into();
         better.commit = "feedface".into();
-        better
-            .configs
-            .get_mut("Full")
-            .unwrap()
-            .ss
-            .as_mut()
-            .unwrap()
-            .mean += 0.3;
+        // (Kept within SS's range [0, 1]: the history refuses values outside it.)
+        let ss = better.configs.get_mut("Full").unwrap().ss.as_mut().unwrap();
+        ss.mean = (ss.mean + 0.3).min(1.0);
         history::append(&hist, &better).unwrap();
         let mut m = meta();
         m.date = "2026-12-14T06:00:00Z".into();

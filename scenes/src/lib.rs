@@ -28,6 +28,7 @@ mod error;
 mod geometry;
 mod mesh;
 mod mesh_io;
+mod obj_indices;
 mod scene;
 mod silhouette;
 mod validate;

@@ -227,6 +227,17 @@ pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh,
     let mut vertices: Option<Vec<PlyVertex>> = None;
     let mut faces: Option<Vec<PlyFace>> = None;
     for element in header.elements.values() {
+        // An element without properties takes no bytes: a huge count of them would be read
+        // (and stored) forever (fuzz input fuzz/artifacts/ply/timeout-5349eb4b…).
+        if element.count > 0 && element.properties.is_empty() {
+            return Err(malformed(
+                path,
+                format!(
+                    "PLY element `{}` declares {} entries but no properties",
+                    element.name, element.count
+                ),
+            ));
+        }
         let what = |e: ply_rs_bw::parser::ParseError| {
             malformed(
                 path,
@@ -332,6 +343,15 @@ pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh,
 
 /// Reads an OBJ stream (materials are not loaded); `path` is used in messages only.
 pub fn read_obj_from<R: BufRead>(source: &mut R, path: &Path) -> Result<TriangleMesh, MeshError> {
+    let mut bytes = Vec::new();
+    source.read_to_end(&mut bytes).map_err(|e| MeshError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    if let Some(problem) = crate::obj_indices::bad_face_index(&String::from_utf8_lossy(&bytes)) {
+        return Err(malformed(path, format!("malformed OBJ file: {problem}")));
+    }
+    let source = &mut bytes.as_slice();
     let options = tobj::LoadOptions {
         triangulate: true,
         ignore_points: true,

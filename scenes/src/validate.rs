@@ -3,10 +3,10 @@
 
 use glam::Vec3;
 
-/// Largest coordinate or length a scene may hold, metres: room scale with a wide margin.
-/// Beyond it f32 positions lose the precision the ray offsets need (1e30 was accepted and
-/// gave black renders).
-pub const MAX_LENGTH_M: f32 = 1000.0;
+/// Largest coordinate or length a scene may hold, metres: 100 km, far beyond room scale
+/// and the 2 km of an orthographic viewer (`paper_ortho.toml`); 1e30 was accepted and
+/// overflowed f32 geometry (squared lengths) into infinities.
+pub const MAX_LENGTH_M: f32 = 1e5;
 /// Largest light or environment radiance per channel: far brighter than any lamp or window
 /// a scene needs, small enough that sums over millions of samples stay finite in f32.
 pub const MAX_RADIANCE: f32 = 1e6;
@@ -42,7 +42,7 @@ impl Validator {
             self.push(
                 field,
                 format!(
-                    "{:?} has a component beyond ±{MAX_LENGTH_M} (scene values are metres at room scale)",
+                    "{:?} has a component beyond ±{MAX_LENGTH_M:e} (scene values are metres)",
                     x.to_array()
                 ),
             );
@@ -56,7 +56,7 @@ impl Validator {
         } else if x > MAX_LENGTH_M {
             self.push(
                 field,
-                format!("{x} m exceeds the largest length a scene may hold, {MAX_LENGTH_M} m"),
+                format!("{x} m exceeds the largest length a scene may hold, {MAX_LENGTH_M:e} m"),
             );
         }
     }
