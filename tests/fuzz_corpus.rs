@@ -8,7 +8,7 @@
 #[allow(dead_code)]
 mod loaders;
 
-use loaders::Target;
+use loaders::Loader;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
@@ -34,7 +34,7 @@ fn every_corpus_and_crash_input_loads_without_a_panic() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz");
     let mut seeds = 0;
     let mut failures = Vec::new();
-    for target in Target::ALL {
+    for target in Loader::ALL {
         let corpus = inputs(&root.join("corpus").join(target.name()));
         assert!(
             !corpus.is_empty(),

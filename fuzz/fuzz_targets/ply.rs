@@ -1,5 +1,5 @@
 #![no_main]
 libfuzzer_sys::fuzz_target!(|data: &[u8]| mia_fuzz::run(
-    mia_fuzz::Target::from_name("ply").unwrap(),
+    mia_fuzz::Loader::from_name("ply").unwrap(),
     data
 ));

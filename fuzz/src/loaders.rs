@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 /// The loaders under test; the name is the fuzz target's and the corpus folder's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Target {
+pub enum Loader {
     Ply,
     Obj,
     TargetImage,
@@ -24,35 +24,35 @@ pub enum Target {
     DesignJson,
 }
 
-impl Target {
-    pub const ALL: [Target; 9] = [
-        Target::Ply,
-        Target::Obj,
-        Target::TargetImage,
-        Target::SceneToml,
-        Target::SuiteToml,
-        Target::ResultsJsonl,
-        Target::ExrAovs,
-        Target::Checkpoint,
-        Target::DesignJson,
+impl Loader {
+    pub const ALL: [Loader; 9] = [
+        Loader::Ply,
+        Loader::Obj,
+        Loader::TargetImage,
+        Loader::SceneToml,
+        Loader::SuiteToml,
+        Loader::ResultsJsonl,
+        Loader::ExrAovs,
+        Loader::Checkpoint,
+        Loader::DesignJson,
     ];
 
     pub fn name(self) -> &'static str {
         match self {
-            Target::Ply => "ply",
-            Target::Obj => "obj",
-            Target::TargetImage => "target_image",
-            Target::SceneToml => "scene_toml",
-            Target::SuiteToml => "suite_toml",
-            Target::ResultsJsonl => "results_jsonl",
-            Target::ExrAovs => "exr_aovs",
-            Target::Checkpoint => "checkpoint",
-            Target::DesignJson => "design_json",
+            Loader::Ply => "ply",
+            Loader::Obj => "obj",
+            Loader::TargetImage => "target_image",
+            Loader::SceneToml => "scene_toml",
+            Loader::SuiteToml => "suite_toml",
+            Loader::ResultsJsonl => "results_jsonl",
+            Loader::ExrAovs => "exr_aovs",
+            Loader::Checkpoint => "checkpoint",
+            Loader::DesignJson => "design_json",
         }
     }
 
-    pub fn from_name(name: &str) -> Option<Target> {
-        Target::ALL.into_iter().find(|t| t.name() == name)
+    pub fn from_name(name: &str) -> Option<Loader> {
+        Loader::ALL.into_iter().find(|t| t.name() == name)
     }
 }
 
@@ -85,22 +85,22 @@ fn desk_scene() -> scenes::Scene {
 }
 
 /// Runs `target`'s loader on `data`, ignoring its verdict (an `Err` is a fine answer).
-pub fn run(target: Target, data: &[u8]) {
+pub fn run(target: Loader, data: &[u8]) {
     match target {
-        Target::Ply => {
+        Loader::Ply => {
             if let Ok(mesh) = scenes::read_ply_from(data, Path::new("fuzz.ply")) {
                 let _ = mesh.validate();
             }
             // And through the file path, as `mia render x.ply` reads it.
             let _ = scenes::read_mesh(&file("in.ply", data));
         }
-        Target::Obj => {
+        Loader::Obj => {
             let _ = scenes::read_mesh(&file("in.obj", data)).map(|m| m.validate());
         }
-        Target::TargetImage => {
+        Loader::TargetImage => {
             let _ = optimizer::load_target(&file("in.png", data), 64, 48);
         }
-        Target::SceneToml => {
+        Loader::SceneToml => {
             if let Ok(text) = std::str::from_utf8(data) {
                 if let Ok(scene) = scenes::Scene::parse(text, Path::new("fuzz.toml")) {
                     let angles = scenes::sample_angles(&scene.viewer, 3, 0);
@@ -108,33 +108,32 @@ pub fn run(target: Target, data: &[u8]) {
                 }
             }
         }
-        Target::SuiteToml => {
+        Loader::SuiteToml => {
             let _ = pipeline::suite::Suite::load(&file("suite.toml", data));
         }
-        Target::ResultsJsonl => {
+        Loader::ResultsJsonl => {
             if let Ok(records) = metrics::read_results_jsonl(&file("results.jsonl", data)) {
                 let tables = metrics::build_tables(&records);
                 let _ = tables.to_markdown();
                 let _ = reports::record_figures(&records, &reports::ReportConfig::default());
             }
         }
-        Target::ExrAovs => {
+        Loader::ExrAovs => {
             let path = file("in.exr", data);
             let _ = pathtracer::read_aovs(&path);
             let _ = formats_tag(&path);
         }
-        Target::Checkpoint => {
+        Loader::Checkpoint => {
             let path = file("checkpoint", data);
             if optimizer::checkpoint::read_header(&path).is_ok() {
                 let geom = optimizer::GridGeometry::new(&desk_scene(), 4);
                 for fields in 1..=2 {
-                    let field =
-                        optimizer::DesignField::new(geom.clone(), &Default::default(), fields);
+                    let field = optimizer::DesignField::new(geom, &Default::default(), fields);
                     let _ = optimizer::checkpoint::load(&path, field);
                 }
             }
         }
-        Target::DesignJson => {
+        Loader::DesignJson => {
             let dir = scratch().join("design");
             std::fs::create_dir_all(&dir).expect("the fuzz scratch folder can be created");
             std::fs::write(dir.join("design.json"), data).expect("scratch file");

@@ -154,7 +154,8 @@ mod tests {
 
     #[test]
     fn out_of_range_values_make_error_records_naming_them() {
-        let cases: Vec<(Box<dyn Fn(&mut BenchRecord)>, &str)> = vec![
+        type Edit = Box<dyn Fn(&mut BenchRecord)>;
+        let cases: Vec<(Edit, &str)> = vec![
             (Box::new(|r| r.ss = 1e308), "ss = 1e308"),
             (Box::new(|r| r.ss = -5.0), "ss = -5e0"),
             (Box::new(|r| r.cs = Some(2.0)), "cs = 2e0"),

@@ -455,10 +455,22 @@ mod tests {
         let mut better = s1.entry.clone();
         better.date = "2026-12-13T07:00:00Z".into();
         better.commit = "feedface".into();
-        // (Kept within SS's range [0, 1]: the history refuses values outside it.)
-        let ss = better.configs.get_mut("Full").unwrap().ss.as_mut().unwrap();
-        ss.mean = (ss.mean + 0.3).min(1.0);
         history::append(&hist, &better).unwrap();
+        // Today's Full SS is 0.3 lower than that night's (the planted values stay in [0, 1]:
+        // the history and the records refuse values outside it).
+        let results = bench.join("results.jsonl");
+        let lowered: String = std::fs::read_to_string(&results)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                if v["config"] == "Full" {
+                    v["ss"] = serde_json::json!((v["ss"].as_f64().unwrap() - 0.3).max(0.0));
+                }
+                format!("{v}\n")
+            })
+            .collect();
+        std::fs::write(&results, lowered).unwrap();
         let mut m = meta();
         m.date = "2026-12-14T06:00:00Z".into();
         let s2 = write_report(&bench, &dir.path().join("r2"), Some(&hist), &m).unwrap();

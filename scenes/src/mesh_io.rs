@@ -562,7 +562,7 @@ property float y\nproperty float z\nelement face 1\nproperty list uchar uint ver
         let e = err_of("bad.obj", b"v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n");
         assert!(e.contains("malformed OBJ"), "{e}");
         let e = err_of("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
-        assert!(e.contains("out of bounds") || e.contains("vertex 9"), "{e}");
+        assert!(e.contains("face index 9 names no `v`"), "{e}");
         let e = err_of("nan.obj", b"v 0 0 0\nv NaN 0 0\nv 0 1 0\nf 1 2 3\n");
         assert!(e.contains("non-finite"), "{e}");
         let e = err_of("empty.obj", b"# nothing\n");
