@@ -96,9 +96,23 @@ fn report_opens_in_headless_chromium_with_all_images_and_no_errors() {
     let mut past =
         reports::HistoryEntry::from_tables("2026-12-12T03:00:00Z", "abc", "quick", &tables);
     let ss = past.configs.get_mut("Full").unwrap().ss.as_mut().unwrap();
-    // Beyond today's interval (the baseline's is set to 0) and the 0.01 tolerance.
-    ss.mean += ss.ci95 + 0.05;
+    // Today's Full SS is 0.3 lower than that night's: beyond today's interval (the baseline's
+    // is set to 0) and the 0.01 tolerance. (Lowered today rather than raised in the past: the
+    // history refuses an SS above 1.)
     ss.ci95 = 0.0;
+    let results = bench.join("results.jsonl");
+    let lowered: String = std::fs::read_to_string(&results)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            if v["config"] == "Full" {
+                v["ss"] = serde_json::json!((v["ss"].as_f64().unwrap() - 0.3).max(0.0));
+            }
+            format!("{v}\n")
+        })
+        .collect();
+    std::fs::write(&results, lowered).unwrap();
     let hist = dir.path().join("history.jsonl");
     reports::history::append(&hist, &past).unwrap();
 
