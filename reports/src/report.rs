@@ -4,7 +4,7 @@
 use crate::config::ReportConfig;
 use crate::error::ReportError;
 use crate::figures::{self, Figure};
-use crate::history::{self, HistoryEntry, Metric, Regression};
+use crate::history::{self, HistoryEntry, Regression};
 use crate::html::{esc, rel_url};
 use crate::meta::RunMeta;
 use crate::{gallery, images, page, summary};
@@ -123,18 +123,7 @@ pub fn write_report_from(
     };
 
     // Plots.
-    let mut figs: Vec<Figure> = Vec::new();
-    if let Some(f) = figures::ss_over_elevation(&ok, cfg)? {
-        figs.push(f);
-    }
-    if !ok.is_empty() {
-        if ok.iter().any(|r| r.ss_nominal.is_some()) {
-            figs.push(figures::distribution(&ok, Metric::SsNominal, cfg)?);
-        }
-        figs.push(figures::distribution(&ok, Metric::Ss, cfg)?);
-        figs.push(figures::distribution(&ok, Metric::Nl, cfg)?);
-        figs.push(figures::time_per_grid(&ok, cfg)?);
-    }
+    let figs: Vec<Figure> = figures::record_figures_of(&ok, cfg)?;
     let hist_figs = match &history_entries {
         Some(entries) => figures::history_plots(entries, &regressions, cfg)?,
         None => Vec::new(),
@@ -342,6 +331,7 @@ fn css_rgb(c: [u8; 4]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::history::Metric;
     use crate::synthetic::{write_bench, SyntheticBench};
     use crate::xml::check_well_formed;
 
@@ -466,15 +456,22 @@ mod tests {
         let mut better = s1.entry.clone();
         better.date = "2026-12-13T07:00:00Z".into();
         better.commit = "feedface".into();
-        better
-            .configs
-            .get_mut("Full")
-            .unwrap()
-            .ss
-            .as_mut()
-            .unwrap()
-            .mean += 0.3;
         history::append(&hist, &better).unwrap();
+        // Today's Full SS is 0.3 lower than that night's (the planted values stay in [0, 1]:
+        // the history and the records refuse values outside it).
+        let results = bench.join("results.jsonl");
+        let lowered: String = std::fs::read_to_string(&results)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                if v["config"] == "Full" {
+                    v["ss"] = serde_json::json!((v["ss"].as_f64().unwrap() - 0.3).max(0.0));
+                }
+                format!("{v}\n")
+            })
+            .collect();
+        std::fs::write(&results, lowered).unwrap();
         let mut m = meta();
         m.date = "2026-12-14T06:00:00Z".into();
         let s2 = write_report(&bench, &dir.path().join("r2"), Some(&hist), &m).unwrap();

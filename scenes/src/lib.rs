@@ -38,6 +38,7 @@ mod mesh_3mf_read;
 mod mesh_io;
 mod mesh_vrml;
 mod print_frame;
+mod obj_indices;
 mod scene;
 mod silhouette;
 mod validate;
@@ -63,5 +64,6 @@ pub use scene::{
     Viewer,
 };
 pub use silhouette::mesh_silhouette;
+pub use validate::{MAX_DEPTH, MAX_LENGTH_M, MAX_RADIANCE};
 pub use views::{viewer_direction, virtual_camera, View, ViewKind, ViewSet};
 pub use visibility::{vertex_visibility, SeenVertex};

@@ -277,6 +277,26 @@ fn invalid(path: &Path, message: impl Into<String>) -> MeshError {
     }
 }
 
+/// The PLY parser's message for people: its first line (for example `Line 3: Couldn't parse
+/// line.`) and the offending text, without the grammar's internals (`ParseError { location:
+/// LineCol … }`) that ply-rs-bw appends on further lines.
+fn ply_message(e: &ply_rs_bw::parser::ParseError) -> String {
+    let text = e.to_string();
+    let mut lines = text.lines();
+    let mut out = lines.next().unwrap_or_default().trim().to_string();
+    let quoted = lines.map(str::trim).find_map(|l| {
+        l.strip_prefix("String: ")
+            .or_else(|| l.strip_prefix("Value: "))
+    });
+    if let Some(q) = quoted {
+        let q = q.trim().trim_matches('\'').trim();
+        let short: String = q.chars().take(60).collect();
+        let more = if q.chars().count() > 60 { "…" } else { "" };
+        out.push_str(&format!(" (text: `{short}{more}`)"));
+    }
+    out
+}
+
 /// Reads a PLY stream; `path` is used in messages only.
 pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh, MeshError> {
     let mut reader = ply_rs_bw::parser::Reader::new(source);
@@ -284,16 +304,29 @@ pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh,
     let face_parser = Parser::<PlyFace>::new();
     let header = vertex_parser
         .read_header(&mut reader)
-        .map_err(|e| malformed(path, format!("malformed PLY header: {e}")))?;
+        .map_err(|e| malformed(path, format!("malformed PLY header: {}", ply_message(&e))))?;
     let mut vertices: Option<Vec<PlyVertex>> = None;
     let mut faces: Option<Vec<PlyFace>> = None;
     for element in header.elements.values() {
+        // An element without properties takes no bytes: a huge count of them would be read
+        // (and stored) forever (fuzz input fuzz/artifacts/ply/timeout-5349eb4b…).
+        if element.count > 0 && element.properties.is_empty() {
+            return Err(malformed(
+                path,
+                format!(
+                    "PLY element `{}` declares {} entries but no properties",
+                    element.name, element.count
+                ),
+            ));
+        }
         let what = |e: ply_rs_bw::parser::ParseError| {
             malformed(
                 path,
                 format!(
-                    "truncated or malformed PLY data in element `{}` ({} declared): {e}",
-                    element.name, element.count
+                    "truncated or malformed PLY data in element `{}` ({} declared): {}",
+                    element.name,
+                    element.count,
+                    ply_message(&e)
                 ),
             )
         };
@@ -391,6 +424,15 @@ pub fn read_ply_from<R: BufRead>(source: R, path: &Path) -> Result<TriangleMesh,
 
 /// Reads an OBJ stream (materials are not loaded); `path` is used in messages only.
 pub fn read_obj_from<R: BufRead>(source: &mut R, path: &Path) -> Result<TriangleMesh, MeshError> {
+    let mut bytes = Vec::new();
+    source.read_to_end(&mut bytes).map_err(|e| MeshError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    if let Some(problem) = crate::obj_indices::bad_face_index(&String::from_utf8_lossy(&bytes)) {
+        return Err(malformed(path, format!("malformed OBJ file: {problem}")));
+    }
+    let source = &mut bytes.as_slice();
     let options = tobj::LoadOptions {
         triangulate: true,
         ignore_points: true,
@@ -601,7 +643,7 @@ property float y\nproperty float z\nelement face 1\nproperty list uchar uint ver
         let e = err_of("bad.obj", b"v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n");
         assert!(e.contains("malformed OBJ"), "{e}");
         let e = err_of("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
-        assert!(e.contains("out of bounds") || e.contains("vertex 9"), "{e}");
+        assert!(e.contains("face index 9 names no `v`"), "{e}");
         let e = err_of("nan.obj", b"v 0 0 0\nv NaN 0 0\nv 0 1 0\nf 1 2 3\n");
         assert!(e.contains("non-finite"), "{e}");
         let e = err_of("empty.obj", b"# nothing\n");
