@@ -126,9 +126,13 @@ mod tests {
             cs: Some(0.02),
             nl: 0.05,
             sl: 0.98,
+            ss_nominal: Some(0.93),
+            cs_nominal: Some(0.02),
             design_ss: Some(0.95),
             design_cs: None,
             time_s: 12.0,
+            wall_s: 14.0,
+            commit: String::new(),
             peak_rss_bytes: 1 << 26,
             printability: Printability::default(),
             views: vec![ViewMetrics {
