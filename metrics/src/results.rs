@@ -411,7 +411,7 @@ mod tests {
         let a = dir.path().join("a.jsonl");
         let mut r = record(0, "Full");
         r.ss = 0.009519560284026389;
-        r.time_s = 7372376.6175152715;
+        r.time_s = 72376.6175152715;
         r.cs = Some(2.1073947491912492e-7);
         append_result(&a, &r).unwrap();
         let written = std::fs::read_to_string(&a).unwrap();
