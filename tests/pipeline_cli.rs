@@ -134,7 +134,17 @@ fn quick_suite_gives_complete_well_formed_tables() {
         }
     }
     let md = std::fs::read_to_string(out.join("tables.md")).unwrap();
-    for needle in ["SL ↑", "NL ↓", "SS ↑", "CS ↓", "0.931", "PAC", "SCD", "±"] {
+    for needle in [
+        "SL ↑",
+        "NL ↓",
+        "SS nominal ↑",
+        "SS range ↑",
+        "CS ↓",
+        "0.931",
+        "PAC",
+        "SCD",
+        "±",
+    ] {
         assert!(md.contains(needle), "tables.md lacks {needle}:\n{md}");
     }
     // The full method beats plain silhouette optimisation on shape here too.

@@ -174,7 +174,10 @@ fn slurm_array_matches_a_local_run_and_resume_completes_a_cancelled_task() {
         out.contains("submitted job") && out.contains("merged 4 records (0 failed)"),
         "{out}"
     );
-    assert!(out.contains("SS ↑"), "the tables are printed:\n{out}");
+    assert!(
+        out.contains("SS nominal ↑"),
+        "the tables are printed:\n{out}"
+    );
     let script = std::fs::read_to_string(arr.join("slurm/array.sbatch")).unwrap();
     assert!(script.contains("#SBATCH --array=1-2"), "{script}");
     let job: serde_json::Value =
