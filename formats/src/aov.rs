@@ -43,6 +43,10 @@ pub enum AovError {
         samples: u64,
         pixels: u64,
     },
+    #[error(
+        "{path}: the EXR holds several resolution levels (a mip or rip map); render AOVs have one"
+    )]
+    MultiLevel { path: PathBuf },
 }
 
 /// Most samples (pixels × channels over every layer) an EXR may declare before it is read:
@@ -51,7 +55,11 @@ pub enum AovError {
 /// (fuzz input fuzz/artifacts/exr_aovs/crash-58ab5d28…).
 pub const MAX_AOV_SAMPLES: u64 = 1 << 28;
 
-/// Refuses a file whose header declares more than [`MAX_AOV_SAMPLES`], from the header alone.
+/// Refuses, from the header alone, a file that declares more than [`MAX_AOV_SAMPLES`] or
+/// several resolution levels. Mip and rip maps are refused because no render has them and
+/// because the exr crate (1.74) panics on some malformed level tables instead of returning
+/// an error (fuzz input fuzz/artifacts/exr_aovs/crash-b8f6a0fc…: "line should have been
+/// filtered").
 fn check_declared_size(path: &Path) -> std::result::Result<(), AovError> {
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| AovError::Read {
         path: path.to_path_buf(),
@@ -59,6 +67,13 @@ fn check_declared_size(path: &Path) -> std::result::Result<(), AovError> {
     })?;
     let (mut samples, mut pixels) = (0u64, 0u64);
     for h in &meta.headers {
+        if let exr::meta::BlockDescription::Tiles(tiles) = &h.blocks {
+            if tiles.level_mode != exr::meta::attribute::LevelMode::Singular {
+                return Err(AovError::MultiLevel {
+                    path: path.to_path_buf(),
+                });
+            }
+        }
         let px = (h.layer_size.0 as u64).saturating_mul(h.layer_size.1 as u64);
         pixels = pixels.saturating_add(px);
         samples = samples.saturating_add(px.saturating_mul(h.channels.list.len() as u64));

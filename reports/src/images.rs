@@ -31,7 +31,9 @@ impl From<AovError> for ImageError {
             AovError::Read { message, .. } | AovError::Write { message, .. } => {
                 ImageError::Exr(message)
             }
-            e @ AovError::TooLarge { .. } => ImageError::Exr(e.to_string()),
+            e @ (AovError::TooLarge { .. } | AovError::MultiLevel { .. }) => {
+                ImageError::Exr(e.to_string())
+            }
         }
     }
 }
