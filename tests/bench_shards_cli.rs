@@ -4,71 +4,10 @@
 //! another build refused); kill -9 at random moments then `--resume` giving the records of an
 //! uninterrupted run.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::*;
+use std::path::Path;
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn mia_cmd(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_mia"));
-    c.current_dir(root()).args(args);
-    c
-}
-
-fn mia(args: &[&str]) -> Output {
-    let o = mia_cmd(args).output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!err.contains("panicked"), "{err}");
-    o
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-/// Two pairs × two configs on a 16³ grid (about a second per job here).
-fn tiny_suite(dir: &Path) -> PathBuf {
-    let t = dir.join("targets");
-    std::fs::create_dir_all(&t).unwrap();
-    dataset::demo::sun(64).save(t.join("sun.png")).unwrap();
-    dataset::demo::gradient_star(64)
-        .save(t.join("star.png"))
-        .unwrap();
-    let suite = dir.join("tiny.toml");
-    std::fs::write(
-        &suite,
-        format!(
-            "scene = \"{}\"\ngrid = 16\niters = 60\nangles = 2\nspp = 4\nrender_size = 32\nhero = false\n\
-             configs = [\"Full\", \"hull\"]\n\n[[pairs]]\nid = \"sun-star\"\ncategory = \"shape\"\nfront = \"targets/sun.png\"\nmirror = \"targets/star.png\"\n\n\
-             [[pairs]]\nid = \"star-sun\"\ncategory = \"shape\"\nfront = \"targets/star.png\"\nmirror = \"targets/sun.png\"\n",
-            root().join("scenes/desk_mirror.toml").display()
-        ),
-    )
-    .unwrap();
-    suite
-}
-
-fn lines(path: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
 
 /// A record without what differs between runs of the same job: times, memory, and the
 /// folders (relative to each run's bench folder).
@@ -81,7 +20,7 @@ fn comparable(r: &serde_json::Value) -> serde_json::Value {
 }
 
 fn sorted_comparable(path: &Path) -> Vec<serde_json::Value> {
-    let mut v: Vec<serde_json::Value> = lines(path).iter().map(comparable).collect();
+    let mut v: Vec<serde_json::Value> = json_lines(path).iter().map(comparable).collect();
     v.sort_by_key(|r| (r["pair_id"].to_string(), r["config"].to_string()));
     v
 }
@@ -89,7 +28,7 @@ fn sorted_comparable(path: &Path) -> Vec<serde_json::Value> {
 #[test]
 fn failed_jobs_exit_1_and_resume_replaces_their_error_records() {
     let dir = tempfile::tempdir().unwrap();
-    let suite = tiny_suite(dir.path());
+    let suite = tiny_suite(dir.path(), 60);
     // The second pair's front target is a truncated PNG: its two jobs fail.
     let bad = dir.path().join("targets/bad.png");
     std::fs::write(&bad, b"\x89PNG\r\n\x1a\n truncated").unwrap();
@@ -105,7 +44,7 @@ fn failed_jobs_exit_1_and_resume_replaces_their_error_records() {
     assert_eq!(run.status.code(), Some(1), "{err}");
     assert!(err.contains("2 of 4 jobs run failed"), "{err}");
     let results = out.join("results.jsonl");
-    assert_eq!(lines(&results).len(), 4);
+    assert_eq!(json_lines(&results).len(), 4);
     // The input fixed, a resume reruns the two failed jobs and replaces their records.
     std::fs::copy(dir.path().join("targets/star.png"), &bad).unwrap();
     let resumed = ok(&mia(&[
@@ -120,7 +59,7 @@ fn failed_jobs_exit_1_and_resume_replaces_their_error_records() {
         resumed.contains("2 jobs run, 2 skipped, 0 failed"),
         "{resumed}"
     );
-    let recs = lines(&results);
+    let recs = json_lines(&results);
     assert_eq!(recs.len(), 4, "one record per job");
     assert!(recs.iter().all(|r| r["error"].is_null()));
     let tables: serde_json::Value =
@@ -131,7 +70,7 @@ fn failed_jobs_exit_1_and_resume_replaces_their_error_records() {
 #[test]
 fn merge_names_missing_shards_joins_folders_and_keeps_values_exact() {
     let dir = tempfile::tempdir().unwrap();
-    let suite = tiny_suite(dir.path());
+    let suite = tiny_suite(dir.path(), 60);
     let (a, b) = (dir.path().join("node-a"), dir.path().join("node-b"));
     for (folder, shard) in [(&a, "1/2"), (&b, "2/2")] {
         ok(&mia(&[
@@ -158,7 +97,7 @@ fn merge_names_missing_shards_joins_folders_and_keeps_values_exact() {
     let partial = mia(&["bench", "merge", p(&a), "--allow-partial"]);
     ok(&partial);
     assert!(String::from_utf8_lossy(&partial.stderr).contains("shard 2/2 is missing"));
-    assert_eq!(lines(&a.join("results.jsonl")).len(), 2);
+    assert_eq!(json_lines(&a.join("results.jsonl")).len(), 2);
     // Both folders: every record, once, into --out; twice gives the same bytes.
     let merged = dir.path().join("merged");
     ok(&mia(&[
@@ -181,13 +120,13 @@ fn merge_names_missing_shards_joins_folders_and_keeps_values_exact() {
         p(&merged),
     ]));
     assert_eq!(std::fs::read(merged.join("results.jsonl")).unwrap(), first);
-    let recs = lines(&merged.join("results.jsonl"));
+    let recs = json_lines(&merged.join("results.jsonl"));
     assert_eq!(recs.len(), 4);
     // Each value is the shard's, to the bit (the merge used to round some by one ULP), and
     // the folders point at the shard folders.
-    let mut from_shards: Vec<serde_json::Value> = lines(&a.join("results-shard-1-of-2.jsonl"))
+    let mut from_shards: Vec<serde_json::Value> = json_lines(&a.join("results-shard-1-of-2.jsonl"))
         .into_iter()
-        .chain(lines(&b.join("results-shard-2-of-2.jsonl")))
+        .chain(json_lines(&b.join("results-shard-2-of-2.jsonl")))
         .collect();
     from_shards.sort_by_key(|r| (r["pair_id"].to_string(), r["config"].to_string()));
     for (m, s) in recs.iter().zip(&from_shards) {
@@ -204,7 +143,7 @@ fn merge_names_missing_shards_joins_folders_and_keeps_values_exact() {
     // A shard of another build is refused, naming the file.
     let other = b.join("results-shard-2-of-2.jsonl");
     let text = std::fs::read_to_string(&other).unwrap();
-    let retagged: String = lines(&other)
+    let retagged: String = json_lines(&other)
         .into_iter()
         .map(|mut r| {
             r["commit"] = serde_json::json!("0000000000other");
@@ -276,7 +215,7 @@ impl Rng {
 #[test]
 fn kill_9_at_random_moments_then_resume_gives_the_records_of_an_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
-    let suite = tiny_suite(dir.path());
+    let suite = tiny_suite(dir.path(), 60);
     let whole = dir.path().join("whole");
     let t0 = Instant::now();
     ok(&mia(&[

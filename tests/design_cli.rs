@@ -1,15 +1,13 @@
 //! `mia design` end to end through the binary: a small design on drawn pictures writes every
 //! output, and bad input exits 1 with a message that names the file or the flag.
 
+mod common;
+use common::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn mia() -> Command {
     Command::new(env!("CARGO_BIN_EXE_mia"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn draw(dir: &Path) -> (PathBuf, PathBuf) {

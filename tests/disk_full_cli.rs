@@ -5,27 +5,10 @@
 //! continues from what was finished). The tests mount the tmpfs themselves (root only) and
 //! skip with a printed reason when the mount is not possible.
 
+mod common;
+use common::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn mia(args: &[&str]) -> Output {
-    let o = Command::new(env!("CARGO_BIN_EXE_mia"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!err.contains("panicked"), "{err}");
-    o
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
 
 /// A tmpfs of a given size, unmounted on drop.
 struct Tmpfs {

@@ -9,15 +9,13 @@
 //! Added time: about 40–50 s on 2 cores (a 32³ design, three `--info` runs, one slice, two
 //! small renders), and about 10 s for two 24³ designs of 200 iterations.
 
+mod common;
+use common::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn mia() -> Command {
     Command::new(env!("CARGO_BIN_EXE_mia"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn ok(o: Output, what: &str) -> String {
@@ -83,10 +81,6 @@ fn lib3mf_python() -> Option<PathBuf> {
             None
         }
     }
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
 }
 
 #[test]

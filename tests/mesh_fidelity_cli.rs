@@ -2,15 +2,12 @@
 //! `design.json`'s `design_metrics.mesh` against `mia render --angles 1` (the nominal view)
 //! and `mia eval`, per view, within 0.01.
 
-use std::path::PathBuf;
+mod common;
+use common::*;
 use std::process::Command;
 
 fn mia() -> Command {
     Command::new(env!("CARGO_BIN_EXE_mia"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn run(cmd: &mut Command) -> Vec<u8> {

@@ -2,14 +2,12 @@
 //! our path tracer and by Mitsuba (`llvm_ad_rgb`, in the venv that scripts/setup creates) must
 //! agree up to noise, and a deliberately broken renderer must be caught.
 
+mod common;
+use common::*;
 use glam::Vec3;
 use scenes::{Scene, TriangleMesh, ViewKind};
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn mia() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_mia"));

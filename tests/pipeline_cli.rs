@@ -1,68 +1,9 @@
 //! The end-to-end commands: bench (quick suite, resume, shards and merge), eval, verify, demo
 //! and nightly, run as a user runs them.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn mia(args: &[&str]) -> Output {
-    let o = Command::new(env!("CARGO_BIN_EXE_mia"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!err.contains("panicked"), "{err}");
-    o
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-/// A two-pair, two-config suite on a 16³ grid: seconds, for the mechanics tests.
-fn tiny_suite(dir: &Path) -> PathBuf {
-    let t = dir.join("targets");
-    std::fs::create_dir_all(&t).unwrap();
-    dataset::demo::sun(64).save(t.join("sun.png")).unwrap();
-    dataset::demo::gradient_star(64)
-        .save(t.join("star.png"))
-        .unwrap();
-    let suite = dir.join("tiny.toml");
-    std::fs::write(
-        &suite,
-        format!(
-            "scene = \"{}\"\ngrid = 16\niters = 60\nangles = 2\nspp = 4\nrender_size = 32\nhero = false\n\
-             configs = [\"Full\", \"hull\"]\n\n[[pairs]]\nid = \"sun-star\"\ncategory = \"shape\"\nfront = \"targets/sun.png\"\nmirror = \"targets/star.png\"\n\n\
-             [[pairs]]\nid = \"star-sun\"\ncategory = \"shape\"\nfront = \"targets/star.png\"\nmirror = \"targets/sun.png\"\n",
-            root().join("scenes/desk_mirror.toml").display()
-        ),
-    )
-    .unwrap();
-    suite
-}
-
-fn records(path: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
+mod common;
+use common::*;
+use std::path::Path;
 
 #[test]
 fn quick_suite_gives_complete_well_formed_tables() {
@@ -76,7 +17,7 @@ fn quick_suite_gives_complete_well_formed_tables() {
         "--out",
         p(&out),
     ]));
-    let recs = records(&out.join("results.jsonl"));
+    let recs = json_lines(&out.join("results.jsonl"));
     assert_eq!(recs.len(), 5 * 8, "5 pairs × 8 configs");
     for r in &recs {
         assert!(
@@ -178,7 +119,7 @@ fn quick_suite_gives_complete_well_formed_tables() {
 #[test]
 fn resume_skips_finished_jobs_and_shards_merge_to_the_same_records() {
     let dir = tempfile::tempdir().unwrap();
-    let suite = tiny_suite(dir.path());
+    let suite = tiny_suite(dir.path(), 60);
     let full = dir.path().join("full");
     ok(&mia(&[
         "--quiet",
@@ -188,7 +129,7 @@ fn resume_skips_finished_jobs_and_shards_merge_to_the_same_records() {
         "--out",
         p(&full),
     ]));
-    let all = records(&full.join("results.jsonl"));
+    let all = json_lines(&full.join("results.jsonl"));
     assert_eq!(all.len(), 4);
     // A second run without --resume refuses to overwrite; with it, nothing is redone.
     let again = mia(&["--quiet", "bench", "--suite", p(&suite), "--out", p(&full)]);
@@ -203,7 +144,7 @@ fn resume_skips_finished_jobs_and_shards_merge_to_the_same_records() {
         "--resume",
     ]));
     assert!(resumed.contains("0 jobs run, 4 skipped"), "{resumed}");
-    assert_eq!(records(&full.join("results.jsonl")).len(), 4);
+    assert_eq!(json_lines(&full.join("results.jsonl")).len(), 4);
 
     let sharded = dir.path().join("sharded");
     for s in ["1/2", "2/2"] {
@@ -219,7 +160,7 @@ fn resume_skips_finished_jobs_and_shards_merge_to_the_same_records() {
         ]));
     }
     ok(&mia(&["--quiet", "bench", "merge", p(&sharded)]));
-    let merged = records(&sharded.join("results.jsonl"));
+    let merged = json_lines(&sharded.join("results.jsonl"));
     let key = |r: &serde_json::Value| {
         (
             r["pair_id"].to_string(),
@@ -254,7 +195,7 @@ fn resume_skips_finished_jobs_and_shards_merge_to_the_same_records() {
 #[test]
 fn eval_and_verify_measure_a_design() {
     let dir = tempfile::tempdir().unwrap();
-    let suite = tiny_suite(dir.path());
+    let suite = tiny_suite(dir.path(), 60);
     let t = dir.path().join("targets");
     let design = dir.path().join("design");
     ok(&mia(&[
@@ -366,7 +307,7 @@ fn demo_runs_the_whole_pipeline_and_reports() {
 #[test]
 fn nightly_appends_history_and_flags_a_planted_regression() {
     let dir = tempfile::tempdir().unwrap();
-    let suite = tiny_suite(dir.path());
+    let suite = tiny_suite(dir.path(), 60);
     let history = dir.path().join("history.jsonl");
     let night = |name: &str| {
         mia(&[

@@ -2,14 +2,12 @@
 //! 7–9 either works (a documented result) or gives a clear error naming the input and exits
 //! 1 — never a panic or a hang.
 
+mod common;
+use common::*;
 use std::os::unix::ffi::OsStrExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn mia_in(cwd: &Path, args: &[&std::ffi::OsStr]) -> Output {
     let o = Command::new(env!("CARGO_BIN_EXE_mia"))

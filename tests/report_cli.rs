@@ -3,16 +3,14 @@
 //! and no console errors; the screenshot is kept at `target/report-screenshot.png` (a CI
 //! artefact). Also: bad input exits 1 with a message naming the file.
 
+mod common;
+use common::*;
 use reports::synthetic::{write_bench, SyntheticBench};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn mia() -> Command {
     Command::new(env!("CARGO_BIN_EXE_mia"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// The Chromium binary: `$MIA_CHROMIUM`, else the first of the usual names on PATH.

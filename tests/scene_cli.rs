@@ -1,15 +1,13 @@
 //! The `mia scene check` command end to end: the default scenes pass without warnings and
 //! every bad scene fixture exits 1 with a message that names the file and the field.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::*;
+use std::path::Path;
 use std::process::Command;
 
 fn mia() -> Command {
     Command::new(env!("CARGO_BIN_EXE_mia"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 #[test]

@@ -5,28 +5,11 @@
 //! state and log, and `--resume --slurm` resubmits only it and completes the run. Skips, with
 //! the reason printed, only when the cluster cannot start on this machine.
 
+mod common;
+use common::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 fn slurm_local(arg: &str) -> std::io::Result<Output> {
     Command::new(root().join("scripts/slurm-local"))
@@ -89,28 +72,6 @@ impl Drop for Cluster {
     }
 }
 
-/// Two pairs × two configs on a 16³ grid, 150 iterations: about 2 s per Full design here.
-fn tiny_suite(dir: &Path) -> PathBuf {
-    let t = dir.join("targets");
-    std::fs::create_dir_all(&t).unwrap();
-    dataset::demo::sun(64).save(t.join("sun.png")).unwrap();
-    dataset::demo::gradient_star(64)
-        .save(t.join("star.png"))
-        .unwrap();
-    let suite = dir.join("tiny.toml");
-    std::fs::write(
-        &suite,
-        format!(
-            "scene = \"{}\"\ngrid = 16\niters = 150\nangles = 2\nspp = 4\nrender_size = 32\nhero = false\n\
-             configs = [\"Full\", \"hull\"]\n\n[[pairs]]\nid = \"sun-star\"\ncategory = \"shape\"\nfront = \"targets/sun.png\"\nmirror = \"targets/star.png\"\n\n\
-             [[pairs]]\nid = \"star-sun\"\ncategory = \"shape\"\nfront = \"targets/star.png\"\nmirror = \"targets/sun.png\"\n",
-            root().join("scenes/desk_mirror.toml").display()
-        ),
-    )
-    .unwrap();
-    suite
-}
-
 /// Records sorted by job, without times and memory (which differ from run to run).
 fn comparable(path: &Path) -> Vec<serde_json::Value> {
     let mut v: Vec<serde_json::Value> = std::fs::read_to_string(path)
@@ -139,7 +100,7 @@ fn slurm_array_matches_a_local_run_and_resume_completes_a_cancelled_task() {
     };
     let t0 = Instant::now();
     let dir = tempfile::tempdir().unwrap();
-    let suite = tiny_suite(dir.path());
+    let suite = tiny_suite(dir.path(), 150);
     let local = dir.path().join("local");
     ok(&cluster.mia(&["--quiet", "bench", "--suite", p(&suite), "--out", p(&local)]));
     let want = comparable(&local.join("results.jsonl"));

@@ -3,15 +3,13 @@
 //! view, the demo pair's CS is lower than with the optimised field's colours, and low in
 //! absolute terms. And `design.json`'s robust-range sweep holds the nominal view at its centre.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::*;
+use std::path::Path;
 use std::process::Command;
 
 fn mia() -> Command {
     Command::new(env!("CARGO_BIN_EXE_mia"))
-}
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn run(cmd: &mut Command) -> Vec<u8> {
