@@ -255,12 +255,19 @@ pub fn history_plots(
     let last = entries.len().saturating_sub(1);
     let mut figures = Vec::new();
     for metric in Metric::ALL {
+        // Nights measured under another definition of the metric (SL before its fixed scale)
+        // are not on the same axis: only the current definition's nights are drawn.
+        let definition = entries
+            .last()
+            .map_or(metric.definition(), |e| e.definition(metric));
+        let older = entries.iter().any(|e| e.definition(metric) != definition);
         let series: Vec<Series> = configs
             .iter()
             .filter_map(|c| {
                 let points: Vec<Point> = entries
                     .iter()
                     .enumerate()
+                    .filter(|(_, e)| e.definition(metric) == definition)
                     .filter_map(|(i, e)| {
                         let m = e.configs.get(c)?.get(metric)?;
                         Some(Point {
@@ -283,7 +290,14 @@ pub fn history_plots(
         if series.is_empty() {
             continue;
         }
-        let title = format!("{} over nights", metric.name());
+        let title = if older {
+            format!(
+                "{} over nights (definition {definition}; older nights left out)",
+                metric.name()
+            )
+        } else {
+            format!("{} over nights", metric.name())
+        };
         let svg = plots::line_plot(
             &format!("history_{}", metric.name()),
             &LinePlot {

@@ -16,6 +16,11 @@
 //! approximation) lies entirely on the bad side, and the move is larger than the metric's
 //! tolerance (`RegressionConfig`; for time the tolerance is relative to `μ₀`). The tolerance
 //! keeps deterministic one-pair runs (interval 0) from flagging rounding-level changes.
+//!
+//! A metric whose definition changed (SL since it is measured at a fixed physical scale,
+//! `metrics::sl`) carries its definition's version in the entry; an entry measured under
+//! another version is no baseline for it, so a new definition starts its own history
+//! instead of raising a false alarm.
 
 use crate::config::RegressionConfig;
 use crate::error::ReportError;
@@ -47,8 +52,12 @@ pub struct HistoryEntry {
     pub commit: String,
     /// Suite name; regressions compare entries of the same suite only.
     pub suite: String,
-    /// By config label (`Full`, `-PAC`, `SA`, ...).
+    /// By config label (`Full`, `-PAC`, `hull`, ...).
     pub configs: BTreeMap<String, ConfigStats>,
+    /// Definition version by metric key, for metrics past their first definition; a metric
+    /// absent here (every metric of an older entry) was measured under version 1.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub definitions: BTreeMap<String, u32>,
 }
 
 impl HistoryEntry {
@@ -65,7 +74,17 @@ impl HistoryEntry {
             commit: commit.to_string(),
             suite: suite.to_string(),
             configs,
+            definitions: Metric::ALL
+                .iter()
+                .filter(|m| m.definition() > 1)
+                .map(|m| (m.key().to_string(), m.definition()))
+                .collect(),
         }
+    }
+
+    /// The version of `metric`'s definition this entry was measured under.
+    pub fn definition(&self, metric: Metric) -> u32 {
+        self.definitions.get(metric.key()).copied().unwrap_or(1)
     }
 
     fn same_run(&self, other: &HistoryEntry) -> bool {
@@ -161,6 +180,15 @@ impl Metric {
         }
     }
 
+    /// The version of the metric's current definition: 2 for SL (fixed physical scale since
+    /// issue 12; version 1 tended to 1 as a mesh was refined), 1 for the others.
+    pub fn definition(self) -> u32 {
+        match self {
+            Metric::Sl => 2,
+            _ => 1,
+        }
+    }
+
     fn tolerance(self, cfg: &RegressionConfig, baseline_mean: f64) -> f64 {
         match self {
             Metric::Ss | Metric::SsNominal => cfg.ss,
@@ -239,7 +267,10 @@ pub fn detect_regressions_with(
                 continue;
             };
             let baseline = history.iter().rev().find_map(|e| {
-                if e.suite != current.suite || e.same_run(current) {
+                if e.suite != current.suite
+                    || e.same_run(current)
+                    || e.definition(metric) != current.definition(metric)
+                {
                     return None;
                 }
                 e.configs
@@ -378,6 +409,7 @@ mod tests {
             commit: format!("c{date}"),
             suite: "nightly".into(),
             configs,
+            definitions: BTreeMap::from([("sl".to_string(), 2)]),
         }
     }
 
@@ -412,6 +444,38 @@ mod tests {
             .collect();
         metrics.sort();
         assert_eq!(metrics, vec![Metric::Nl, Metric::Time]);
+    }
+
+    #[test]
+    fn an_entry_of_an_older_definition_is_no_baseline_for_that_metric() {
+        let cfg = RegressionConfig::default();
+        // A night measured before SL's fixed scale: SL 0.98, and no `definitions` field.
+        let line = serde_json::to_string(&entry("d1", 0.90, 0.05, 60.0))
+            .unwrap()
+            .replace(r#","definitions":{"sl":2}"#, "");
+        assert!(!line.contains("definitions"), "{line}");
+        let old: HistoryEntry = serde_json::from_str(&line).unwrap();
+        assert_eq!(old.definition(Metric::Sl), 1);
+        // Tonight SL is 0.91 under the new definition, and SS dropped too.
+        let mut now = entry("d2", 0.80, 0.05, 60.0);
+        now.configs.get_mut("Full").unwrap().sl = mc(0.91, 0.002);
+        let metrics: Vec<_> = detect_regressions_with(std::slice::from_ref(&old), &now, &cfg)
+            .iter()
+            .map(|r| r.metric)
+            .collect();
+        assert_eq!(
+            metrics,
+            vec![Metric::Ss],
+            "SL must not compare across definitions"
+        );
+        // The same drop under one definition is flagged.
+        let mut same = old;
+        same.definitions = now.definitions.clone();
+        let metrics: Vec<_> = detect_regressions_with(&[same], &now, &cfg)
+            .iter()
+            .map(|r| r.metric)
+            .collect();
+        assert_eq!(metrics, vec![Metric::Ss, Metric::Sl]);
     }
 
     #[test]
