@@ -172,7 +172,6 @@ pub fn printed_mesh(
             stats.components
         ));
     }
-    let iou = mesh_iou(against.scene, &mesh, &against.nominal, against.targets);
     let range = robust_range(
         against.scene,
         &mesh,
@@ -180,6 +179,10 @@ pub fn printed_mesh(
         (cfg.range_elevations, cfg.range_azimuths),
         cfg.range_min_iou,
     );
+    // The sweep's centre is the nominal view of the scene's ranges: measured once.
+    let iou = range
+        .iou_at(&against.nominal)
+        .unwrap_or_else(|| mesh_iou(against.scene, &mesh, &against.nominal, against.targets));
     Ok(PrintedMesh {
         mesh,
         stats,

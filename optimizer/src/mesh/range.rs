@@ -38,6 +38,16 @@ pub struct RobustRange {
     pub azimuth_deg: Option<[f32; 2]>,
 }
 
+impl RobustRange {
+    /// Both views' IoU at `angle` when the sweep measured exactly that angle.
+    pub fn iou_at(&self, angle: &ViewerAngle) -> Option<[f32; 2]> {
+        self.angles
+            .iter()
+            .find(|s| s.elevation_deg == angle.elevation_deg && s.azimuth_deg == angle.azimuth_deg)
+            .map(|s| s.iou)
+    }
+}
+
 /// `elevations` × `azimuths` evenly spaced angles spanning the scene's ranges, row by row
 /// (each count made odd so the nominal angle is on the grid, at its centre), with the
 /// counts used.
@@ -120,5 +130,59 @@ pub fn robust_range(
         elevation_deg: interval(elevation_line, |s| s.elevation_deg),
         azimuth_deg: interval(azimuth_line, |s| s.azimuth_deg),
         angles,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn the_sweep_holds_the_nominal_view_exactly_so_its_iou_is_not_measured_twice() {
+        let scene = Scene::parse(
+            include_str!("../../../scenes/desk_mirror.toml"),
+            Path::new("desk_mirror.toml"),
+        )
+        .unwrap();
+        let nominal = centre_angle(&scene.viewer);
+        for counts in [(5, 5), (4, 6), (1, 1), (3, 1)] {
+            let (ne, na, grid) = angle_grid(&scene, counts);
+            let centre = &grid[(ne / 2) * na + na / 2];
+            let range = RobustRange {
+                min_iou: 0.9,
+                angles: grid
+                    .iter()
+                    .map(|a| AngleIou {
+                        elevation_deg: a.elevation_deg,
+                        azimuth_deg: a.azimuth_deg,
+                        iou: [a.index as f32, 0.0],
+                    })
+                    .collect(),
+                robust_share: 0.0,
+                mean_iou: [0.0; 2],
+                worst_iou: [0.0; 2],
+                elevation_deg: None,
+                azimuth_deg: None,
+            };
+            assert_eq!(
+                range.iou_at(&nominal),
+                Some([centre.index as f32, 0.0]),
+                "{counts:?}"
+            );
+        }
+        assert_eq!(
+            RobustRange {
+                min_iou: 0.9,
+                angles: Vec::new(),
+                robust_share: 0.0,
+                mean_iou: [0.0; 2],
+                worst_iou: [0.0; 2],
+                elevation_deg: None,
+                azimuth_deg: None,
+            }
+            .iou_at(&nominal),
+            None
+        );
     }
 }
