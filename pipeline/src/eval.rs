@@ -171,45 +171,12 @@ pub fn evaluate(
     sl: &SlConfig,
 ) -> Result<Evaluation> {
     let mesh = scenes::read_mesh(mesh_path)?;
-    let views = rendered_views(renders_dir)?;
-    let mut cache: HashMap<(String, usize, usize), optimizer::Target> = HashMap::new();
-    let mut scored = Vec::with_capacity(views.len());
-    for v in &views {
-        let aovs = pathtracer::film::read_aovs(&v.exr)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", v.exr.display()))?;
-        let target_path = if v.view == "direct" { front } else { mirror };
-        let key = (v.view.clone(), aovs.width, aovs.height);
-        if !cache.contains_key(&key) {
-            let t = optimizer::load_target_with(
-                target_path,
-                aovs.width as u32,
-                aovs.height as u32,
-                targets,
-            )?;
-            cache.insert(key.clone(), t);
-        }
-        let t = &cache[&key];
-        let tag = if v.view == "direct" {
-            &aovs.tag_direct
-        } else {
-            &aovs.tag_mirror
-        };
-        let s = metrics::evaluate_view(
-            tag,
-            &aovs.albedo,
-            &t.mask,
-            &t.colour,
-            aovs.width,
-            aovs.height,
-        )
-        .map_err(|e| anyhow::anyhow!("{}: {e}", v.exr.display()))?;
-        let mut m = s.to_view_metrics(v.angle, v.elevation_deg, v.azimuth_deg, &v.view);
-        if mesh.colours.is_none() {
-            m.cs = None;
-        }
-        scored.push(m);
-    }
-    scored.sort_by(|a, b| (a.angle_index, &a.view).cmp(&(b.angle_index, &b.view)));
+    let scored = score_rendered_views(
+        renders_dir,
+        mesh.colours.is_some(),
+        (front, mirror),
+        targets,
+    )?;
     let smooth = metrics::smooth_level(&mesh, sl);
     let printability = metrics::printability(&mesh)
         .map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
@@ -249,6 +216,87 @@ pub fn evaluate(
         printability,
         design,
     })
+}
+
+/// SS, CS and NL of every rendered view against its target, sorted by angle then view; CS
+/// is `None` for a mesh without colours.
+fn score_rendered_views(
+    renders_dir: &Path,
+    coloured: bool,
+    (front, mirror): (&Path, &Path),
+    targets: &TargetConfig,
+) -> Result<Vec<ViewMetrics>> {
+    let views = rendered_views(renders_dir)?;
+    let mut cache: HashMap<(String, usize, usize), optimizer::Target> = HashMap::new();
+    let mut scored = Vec::with_capacity(views.len());
+    for v in &views {
+        let aovs = pathtracer::film::read_aovs(&v.exr)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", v.exr.display()))?;
+        let target_path = if v.view == "direct" { front } else { mirror };
+        let key = (v.view.clone(), aovs.width, aovs.height);
+        if !cache.contains_key(&key) {
+            let t = optimizer::load_target_with(
+                target_path,
+                aovs.width as u32,
+                aovs.height as u32,
+                targets,
+            )?;
+            cache.insert(key.clone(), t);
+        }
+        let t = &cache[&key];
+        let tag = if v.view == "direct" {
+            &aovs.tag_direct
+        } else {
+            &aovs.tag_mirror
+        };
+        let s = metrics::evaluate_view(
+            tag,
+            &aovs.albedo,
+            &t.mask,
+            &t.colour,
+            aovs.width,
+            aovs.height,
+        )
+        .map_err(|e| anyhow::anyhow!("{}: {e}", v.exr.display()))?;
+        let mut m = s.to_view_metrics(v.angle, v.elevation_deg, v.azimuth_deg, &v.view);
+        if !coloured {
+            m.cs = None;
+        }
+        scored.push(m);
+    }
+    scored.sort_by(|a, b| (a.angle_index, &a.view).cmp(&(b.angle_index, &b.view)));
+    Ok(scored)
+}
+
+/// The views of an `evaluate` without its mesh metrics (SL, printability): what a second
+/// render of the same mesh (the nominal view beside the range) needs.
+pub fn evaluate_views_only(
+    renders_dir: &Path,
+    coloured: bool,
+    (front, mirror): (&Path, &Path),
+    targets: &TargetConfig,
+) -> Result<ViewScores> {
+    let views = score_rendered_views(renders_dir, coloured, (front, mirror), targets)?;
+    Ok(ViewScores {
+        ss: mean(views.iter().map(|m| m.ss)).unwrap_or(0.0),
+        cs: mean(views.iter().filter_map(|m| m.cs)),
+        views,
+    })
+}
+
+/// What `evaluate_views_only` measured: the means over the views, and each view.
+#[derive(Debug, Clone)]
+pub struct ViewScores {
+    pub ss: f64,
+    pub cs: Option<f64>,
+    pub views: Vec<ViewMetrics>,
+}
+
+impl ViewScores {
+    /// Mean SS of one view kind (`direct`, `mirror`); 0 when it was not rendered.
+    pub fn view_ss(&self, name: &str) -> f64 {
+        mean(self.views.iter().filter(|m| m.view == name).map(|m| m.ss)).unwrap_or(0.0)
+    }
 }
 
 /// `mia eval --design DIR --renders RDIR`: reads the targets, mesh and target config from the

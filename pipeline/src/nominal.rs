@@ -4,7 +4,7 @@
 //! angles says how the illusion holds as the viewer moves. Bench records, `mia verify` and
 //! the reports show both side by side.
 
-use crate::eval::evaluate;
+use crate::eval::evaluate_views_only;
 use anyhow::Result;
 use optimizer::TargetConfig;
 use scenes::{centre_angle, Scene, TriangleMesh, ViewKind};
@@ -45,15 +45,14 @@ pub fn render_and_score_nominal(
         false,
     )
     .map_err(|e| anyhow::anyhow!("render of the nominal view: {e}"))?;
-    let sl = metrics::SlConfig::for_extent(f64::from(scene.object.extent));
-    let ev = evaluate(out_dir, mesh_path, front, mirror, targets, None, &sl)?;
-    let view_ss = |name: &str| ev.per_view.get(name).map_or(0.0, |v| v.ss);
+    // Only the views: SL and printability are the mesh's, measured once by the caller.
+    let ev = evaluate_views_only(out_dir, mesh.colours.is_some(), (front, mirror), targets)?;
     Ok(NominalScores {
         elevation_deg: f64::from(angle.elevation_deg),
         azimuth_deg: f64::from(angle.azimuth_deg),
         ss: ev.ss,
         cs: ev.cs,
-        ss_direct: view_ss("direct"),
-        ss_mirror: view_ss("mirror"),
+        ss_direct: ev.view_ss("direct"),
+        ss_mirror: ev.view_ss("mirror"),
     })
 }
