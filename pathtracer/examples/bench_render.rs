@@ -10,8 +10,11 @@
 //! --spp 2 --repeats 1 --threads 1` (the ray count pass is not collected).
 //!
 //! `cargo run --release -p pathtracer --example bench_render -- [--repeats N] [--spp N]
-//! [--threads 1,2] [--mesh-n 224] [--max-depth D] [--scene scenes/desk_mirror.toml] [--out DIR]`
-//! (`--out` also writes the direct view's EXR and PNG).
+//! [--threads 1,2] [--mesh-n 224] [--mesh D/design.ply] [--view direct|mirror|hero]
+//! [--max-depth D] [--scene scenes/desk_mirror.toml] [--out DIR]`
+//! (`--mesh` renders a design, in scene coordinates as `mia mitsuba bench` takes it,
+//! instead of the test sphere; `--view` picks the camera, direct by default; `--out` also writes the
+//! view's EXR and PNG).
 
 use glam::Vec3;
 use pathtracer::{build_world, count_rays, render_world, RenderSettings};
@@ -109,8 +112,22 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .map(PathBuf::from);
     let scene = Scene::load(&scene_path).unwrap_or_else(|e| panic!("{e}"));
-    // 4·224² ≈ 200k triangles; the bumps reach 4% beyond the radius, so 0.48·extent stays in.
-    let mesh = test_mesh(scene.object.center, 0.48 * scene.object.extent / 1.04, n);
+    let mesh_path: Option<PathBuf> = args
+        .iter()
+        .position(|a| a == "--mesh")
+        .and_then(|i| args.get(i + 1))
+        .map(PathBuf::from);
+    let view = match arg(&args, "--view", "direct".to_string()).as_str() {
+        "mirror" => ViewKind::Mirror,
+        "hero" => ViewKind::Hero,
+        _ => ViewKind::Direct,
+    };
+    let mesh = match &mesh_path {
+        Some(p) => scenes::read_mesh(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
+        // 4·224² ≈ 200k triangles; the bumps reach 4% beyond the radius, so 0.48·extent
+        // stays in.
+        None => test_mesh(scene.object.center, 0.48 * scene.object.extent / 1.04, n),
+    };
     let settings = RenderSettings {
         spp,
         max_depth: arg(
@@ -122,7 +139,7 @@ fn main() {
         ..RenderSettings::from_scene(&scene)
     };
     let angle = sample_angles(&scene.viewer, 1, 0)[0];
-    let camera = settings.camera(&scene, ViewKind::Direct, &angle);
+    let camera = settings.camera(&scene, view, &angle);
     let t = Instant::now();
     let world = build_world(&scene, &mesh, &settings);
     println!(

@@ -98,7 +98,29 @@ impl WideNode {
     /// The obvhs hit mask of the children whose boxes the ray enters within
     /// (BOX_TMIN, tmax): child-group bits in the top byte, leaf triangle bits below.
     #[inline(always)]
-    fn intersect(&self, r: &BoxRay, tmax: f32) -> u32 {
+    fn intersect(&self, r: &BoxRay, tmax: f32, avx: bool) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        let slots = if avx {
+            // SAFETY: `avx` is set only where the CPU has AVX (`MeshAccel::new`).
+            unsafe { self.slots_avx(r, tmax) }
+        } else {
+            self.slots_sse(r, tmax)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let slots = {
+            let _ = avx;
+            self.slots_sse(r, tmax)
+        };
+        if slots == 0 {
+            return 0;
+        }
+        self.hit_mask(r, slots)
+    }
+
+    /// Bit `c` set where the ray enters child slot `c`'s box within (BOX_TMIN, tmax): the
+    /// eight slab tests in two 4-lane passes.
+    #[inline(always)]
+    fn slots_sse(&self, r: &BoxRay, tmax: f32) -> u32 {
         let tmin4 = Vec4::splat(BOX_TMIN);
         let tmax4 = Vec4::splat(tmax);
         let mut slots = 0u32;
@@ -115,9 +137,55 @@ impl WideNode {
             let t1 = tx1.min(ty1).min(tz1.min(tmax4));
             slots |= t0.cmple(t1).bitmask() << k;
         }
-        if slots == 0 {
-            return 0;
-        }
+        slots
+    }
+
+    /// [`WideNode::slots_sse`] in one 8-lane AVX pass: the same operations in the same order
+    /// (`vmaxps`/`vminps`/`vcmpleps` are the 8-lane `maxps`/`minps`/`cmpleps`), so the same
+    /// mask. glam has no 8-lane vectors, and LLVM's SLP vectoriser made a poor job of the
+    /// plain-loop version (partial 2- and 4-lane pieces, profiled), hence the intrinsics.
+    /// Inlined into the x86-64-v3 tile functions, which have AVX.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[inline]
+    unsafe fn slots_avx(&self, r: &BoxRay, tmax: f32) -> u32 {
+        use std::arch::x86_64::*;
+        let p = &self.planes;
+        let [nx, ny, nz] = r.near;
+        let (ox, oy, oz) = (
+            _mm256_set1_ps(r.origin[0].x),
+            _mm256_set1_ps(r.origin[1].x),
+            _mm256_set1_ps(r.origin[2].x),
+        );
+        let (ix, iy, iz) = (
+            _mm256_set1_ps(r.inv[0].x),
+            _mm256_set1_ps(r.inv[1].x),
+            _mm256_set1_ps(r.inv[2].x),
+        );
+        // SAFETY (loads): each plane row is 8 contiguous f32.
+        let tx0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(p[nx].as_ptr()), ox), ix);
+        let tx1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(p[nx ^ 1].as_ptr()), ox), ix);
+        let ty0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(p[ny].as_ptr()), oy), iy);
+        let ty1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(p[ny ^ 1].as_ptr()), oy), iy);
+        let tz0 = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(p[nz].as_ptr()), oz), iz);
+        let tz1 = _mm256_mul_ps(_mm256_sub_ps(_mm256_loadu_ps(p[nz ^ 1].as_ptr()), oz), iz);
+        let t0 = _mm256_max_ps(
+            _mm256_max_ps(tx0, ty0),
+            _mm256_max_ps(tz0, _mm256_set1_ps(BOX_TMIN)),
+        );
+        let t1 = _mm256_min_ps(
+            _mm256_min_ps(tx1, ty1),
+            _mm256_min_ps(tz1, _mm256_set1_ps(tmax)),
+        );
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(t0, t1)) as u32
+    }
+
+    /// The obvhs hit mask from the slots the ray enters.
+    #[inline(always)]
+    fn hit_mask(&self, r: &BoxRay, mut slots: u32) -> u32 {
         // obvhs `get_child_and_index_bits`: per slot, the bits to set and where.
         let mut oct8 = r.oct_inv4 as u64;
         oct8 |= oct8 << 32;
@@ -187,6 +255,8 @@ pub struct MeshAccel {
     corners: Vec<[Vec3A; 3]>,
     /// Input triangle index of each entry of `corners`.
     original: Vec<u32>,
+    /// The CPU has AVX: node tests take the 8-lane path ([`WideNode::slots_avx`]).
+    avx: bool,
 }
 
 impl MeshAccel {
@@ -215,10 +285,15 @@ impl MeshAccel {
                 [t.v0, t.v1, t.v2]
             })
             .collect();
+        #[cfg(target_arch = "x86_64")]
+        let avx = std::arch::is_x86_feature_detected!("avx");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx = false;
         MeshAccel {
             nodes,
             corners,
             original,
+            avx,
         }
     }
 
@@ -268,7 +343,7 @@ impl MeshAccel {
                 // Internal children in the slots below `slot` (the low byte is the imask).
                 let relative = BITS_SET[(hits & !(0xffff_ffffu32 << slot) & 0xff) as usize] as u32;
                 let node = &self.nodes[(current.0 + relative) as usize];
-                let hit_mask = node.intersect(&r, tmax);
+                let hit_mask = node.intersect(&r, tmax, self.avx);
                 current = (node.child_base, (hit_mask & 0xff00_0000) | node.imask);
                 prims = (node.primitive_base, hit_mask & 0x00ff_ffff);
             } else {
