@@ -7,7 +7,8 @@
 //! crate):
 //!
 //! - `camera`: perspective/orthographic camera with a box pixel filter.
-//! - `shape`: watertight ray–triangle test, rectangles, the mirror disk with its frame.
+//! - `shape`: watertight ray–triangle test, rectangles, the mirror disk with its frame;
+//!   `rect_pack`: the light rectangles four per SIMD pass.
 //! - `bvh`: the object mesh in an obvhs compressed wide BVH (CWBVH).
 //! - `material`: Lambertian diffuse and the smooth conductor ([`MirrorCoating`]).
 //! - `light`: one-sided rectangular area lights and a constant environment.
@@ -34,6 +35,7 @@ mod job;
 mod light;
 mod material;
 mod primary;
+mod rect_pack;
 mod render;
 mod sampler;
 mod sampling;

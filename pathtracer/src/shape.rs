@@ -183,6 +183,17 @@ impl Rect {
         Rect::new(c[0], c[1] - c[0], c[3] - c[0])
     }
 
+    /// `e1 / |e1|²`: a point's coordinate along `e1` is its offset from `corner` dotted with
+    /// this.
+    pub fn e1_scaled(&self) -> Vec3 {
+        self.e1_scaled
+    }
+
+    /// `e2 / |e2|²`, as [`Rect::e1_scaled`].
+    pub fn e2_scaled(&self) -> Vec3 {
+        self.e2_scaled
+    }
+
     pub fn area(&self) -> f32 {
         self.e1.cross(self.e2).length()
     }

@@ -4,6 +4,7 @@
 use crate::bvh::MeshAccel;
 use crate::light::{LightSet, RectLight};
 use crate::material::{Bsdf, MirrorCoating};
+use crate::rect_pack::RectPacks;
 use crate::shape::{recip, AaBox, DiskPart, MirrorDisk, Rect, WatertightRay};
 use glam::{Vec3, Vec3A};
 use scenes::srgb_to_linear;
@@ -78,6 +79,8 @@ pub struct World {
     room: Option<(AaBox, [Vec3; 6])>,
     table: Option<(AaBox, Vec3)>,
     light_rects: Vec<Rect>,
+    /// The same rectangles, four per SIMD pass.
+    light_packs: RectPacks,
     disk: MirrorDisk,
     mirror_reflectance: Vec3,
     mirror_eta_k: Option<(Vec3, Vec3)>,
@@ -166,6 +169,7 @@ impl World {
             mesh_box,
             room,
             table,
+            light_packs: RectPacks::new(&light_rects),
             light_rects,
             disk: MirrorDisk {
                 center: m.center,
@@ -216,12 +220,15 @@ impl World {
                 surface = Some(Surface::Room(f));
             }
         }
-        for (i, r) in self.light_rects.iter().enumerate() {
-            if let Some(t) = r.intersect(origin, dir, 0.0, best_t) {
-                best_t = t;
-                surface = Some(Surface::Light(i as u16));
-            }
-        }
+        // In light order, each nearer than the hits so far: as one `Rect::intersect` after
+        // another with a shrinking tmax.
+        self.light_packs
+            .for_each_hit(origin, dir, 0.0, best_t, |i, t| {
+                if t < best_t {
+                    best_t = t;
+                    surface = Some(Surface::Light(i as u16));
+                }
+            });
         let surface = surface?;
         let t = best_t;
         let q = origin + t * dir;
@@ -277,11 +284,7 @@ impl World {
                 return true;
             }
         }
-        if self
-            .light_rects
-            .iter()
-            .any(|r| r.intersect(origin, dir, 0.0, tmax).is_some())
-        {
+        if self.light_packs.any_hit(origin, dir, 0.0, tmax) {
             return true;
         }
         self.mesh_box.overlaps(origin_a, inv_a, 0.0, tmax)
