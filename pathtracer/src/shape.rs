@@ -274,29 +274,39 @@ impl AaBox {
         if t_near > t_far {
             return None;
         }
-        let argmax = |v: Vec3A| {
-            if v.x >= v.y && v.x >= v.z {
-                0
-            } else if v.y >= v.z {
-                1
-            } else {
-                2
-            }
-        };
-        let argmin = |v: Vec3A| {
-            if v.x <= v.y && v.x <= v.z {
-                0
-            } else if v.y <= v.z {
-                1
-            } else {
-                2
-            }
-        };
         if t_near > tmin && t_near < tmax {
             let a = argmax(near);
             // Entering through the min face when moving towards +axis.
             Some((t_near, 2 * a as u8 + (inv_dir[a] < 0.0) as u8))
         } else if t_far > tmin && t_far < tmax {
+            let a = argmin(far);
+            Some((t_far, 2 * a as u8 + (inv_dir[a] >= 0.0) as u8))
+        } else {
+            None
+        }
+    }
+
+    /// Whether `p` lies strictly inside the box.
+    #[inline]
+    pub fn contains_strictly(&self, p: Vec3A) -> bool {
+        (p.cmpgt(Vec3A::from(self.min)) & p.cmplt(Vec3A::from(self.max))).all()
+    }
+
+    /// [`AaBox::intersect`] for a ray whose origin lies strictly inside the box
+    /// ([`AaBox::contains_strictly`]) and `tmin ≥ 0`: only the exit can lie after the origin,
+    /// so only the far plane of each slab is computed. The same distance and face as
+    /// `intersect` (the far plane is the one `intersect`'s `max` picks, whatever the signs,
+    /// infinite reciprocals included).
+    #[inline]
+    pub fn exit(&self, origin: Vec3A, inv_dir: Vec3A, tmin: f32, tmax: f32) -> Option<(f32, u8)> {
+        let plane = Vec3A::select(
+            inv_dir.cmpge(Vec3A::ZERO),
+            Vec3A::from(self.max),
+            Vec3A::from(self.min),
+        );
+        let far = (plane - origin) * inv_dir;
+        let t_far = far.min_element();
+        if t_far > tmin && t_far < tmax {
             let a = argmin(far);
             Some((t_far, 2 * a as u8 + (inv_dir[a] >= 0.0) as u8))
         } else {
@@ -319,6 +329,30 @@ impl AaBox {
         } else {
             self.max[a]
         }
+    }
+}
+
+/// The axis of the largest component (the first of equal ones).
+#[inline]
+fn argmax(v: Vec3A) -> usize {
+    if v.x >= v.y && v.x >= v.z {
+        0
+    } else if v.y >= v.z {
+        1
+    } else {
+        2
+    }
+}
+
+/// The axis of the smallest component (the first of equal ones).
+#[inline]
+fn argmin(v: Vec3A) -> usize {
+    if v.x <= v.y && v.x <= v.z {
+        0
+    } else if v.y <= v.z {
+        1
+    } else {
+        2
     }
 }
 

@@ -215,7 +215,13 @@ impl World {
             }
         }
         if let Some((b, _)) = &self.room {
-            if let Some((t, f)) = b.intersect(origin_a, inv_a, 0.0, best_t) {
+            // Nearly every ray starts inside the room: then only its exit is computed.
+            let crossing = if b.contains_strictly(origin_a) {
+                b.exit(origin_a, inv_a, 0.0, best_t)
+            } else {
+                b.intersect(origin_a, inv_a, 0.0, best_t)
+            };
+            if let Some((t, f)) = crossing {
                 best_t = t;
                 surface = Some(Surface::Room(f));
             }
@@ -280,7 +286,11 @@ impl World {
             }
         }
         if let Some((b, _)) = &self.room {
-            if b.intersect(origin_a, inv_a, 0.0, tmax).is_some() {
+            // A segment between two points inside the room (a box, convex) cannot cross its
+            // walls: shadow rays from a surface in the room to a light in it skip the test.
+            let inside = b.contains_strictly(origin_a)
+                && b.contains_strictly(origin_a + tmax * Vec3A::from(dir));
+            if !inside && b.intersect(origin_a, inv_a, 0.0, tmax).is_some() {
                 return true;
             }
         }
