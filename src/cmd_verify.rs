@@ -44,6 +44,10 @@ pub struct VerifyArgs {
     /// stops (default 0.25).
     #[arg(long, value_name = "E")]
     pub noise_target: Option<f32>,
+    /// The same for the hero pictures (object and mirror together), which people look at
+    /// (default 0.1).
+    #[arg(long, value_name = "E")]
+    pub hero_noise_target: Option<f32>,
     /// Square render size in pixels (default: the scene's image size).
     #[arg(long, value_name = "W")]
     pub size: Option<u32>,
@@ -82,19 +86,26 @@ pub fn run(global: &GlobalArgs, args: &VerifyArgs) -> Result<()> {
     let sampling = match args.sampling {
         SamplingArg::Fixed => {
             anyhow::ensure!(
-                args.noise_target.is_none(),
-                "--noise-target needs --sampling adaptive"
+                args.noise_target.is_none() && args.hero_noise_target.is_none(),
+                "--noise-target and --hero-noise-target need --sampling adaptive"
             );
             pathtracer::Sampling::Fixed
         }
         SamplingArg::Adaptive => {
-            let mut a = pathtracer::AdaptiveSampling::default();
+            let mut a = pipeline::verify::verify_adaptive();
             if let Some(e) = args.noise_target {
                 anyhow::ensure!(
                     e.is_finite() && e > 0.0,
                     "--noise-target must be a positive number, not {e}"
                 );
                 a.noise_target = e;
+            }
+            if let Some(e) = args.hero_noise_target {
+                anyhow::ensure!(
+                    e.is_finite() && e > 0.0,
+                    "--hero-noise-target must be a positive number, not {e}"
+                );
+                a.hero_noise_target = Some(e);
             }
             pathtracer::Sampling::Adaptive(a)
         }

@@ -140,7 +140,7 @@ pub fn render_scene_with_source(
         let film = render_view(
             &world,
             camera,
-            &settings.view_params(stream_id(angle, *kind)),
+            &settings.view_params_for(*kind, stream_id(angle, *kind)),
             Some(&pb),
         );
         let stem = format!("angle{:02}_{}", angle.index, kind);

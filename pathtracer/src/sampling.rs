@@ -12,13 +12,16 @@
 //!   at `noise_floor` times the image's mean luminance, so that dark corners do not eat the
 //!   budget) or it has the render's `spp`. Every decision is made per pixel from that
 //!   pixel's own samples and the image mean after the first pass, so the images stay
-//!   bit-identical for any thread count.
+//!   bit-identical for any thread count. The hero view can have a noise target of its own
+//!   (`hero_noise_target`): `mia verify` gives the picture people look at more samples than
+//!   the direct and mirror views, whose pictures are secondary (their metrics come from the
+//!   geometry pass).
 
 use serde::{Deserialize, Serialize};
 
 /// Parameters of [`Sampling::Adaptive`]. Defaults: geometry in batches of 4 up to 64 spp;
 /// radiance from 4 spp, noise target 0.25 with a floor of 0.25 of the image mean, in batches
-/// of 4, up to the render's `spp`.
+/// of 4, up to the render's `spp`; the hero view like the others.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AdaptiveSampling {
@@ -37,6 +40,9 @@ pub struct AdaptiveSampling {
     /// The luminance the relative error is taken of is at least this share of the image's
     /// mean luminance (after the first pass).
     pub noise_floor: f32,
+    /// Noise target of the hero view (object and mirror in one frame: the picture people
+    /// look at); `None`: `noise_target`.
+    pub hero_noise_target: Option<f32>,
 }
 
 impl Default for AdaptiveSampling {
@@ -48,6 +54,7 @@ impl Default for AdaptiveSampling {
             radiance_batch: 4,
             noise_target: 0.25,
             noise_floor: 0.25,
+            hero_noise_target: None,
         }
     }
 }
@@ -81,6 +88,13 @@ impl AdaptiveSampling {
                 "sampling: noise_target {} must be a positive number",
                 self.noise_target
             ));
+        }
+        if let Some(e) = self.hero_noise_target {
+            if !(e.is_finite() && e > 0.0) {
+                p.push(format!(
+                    "sampling: hero_noise_target {e} must be a positive number"
+                ));
+            }
         }
         if !(self.noise_floor.is_finite() && self.noise_floor >= 0.0) {
             p.push(format!(

@@ -154,6 +154,18 @@ impl RenderSettings {
         }
     }
 
+    /// [`RenderSettings::view_params`] for a view of kind `kind`: the hero view takes the
+    /// adaptive sampling's `hero_noise_target` where it is set.
+    pub(crate) fn view_params_for(&self, kind: ViewKind, stream: u64) -> ViewParams {
+        let mut p = self.view_params(stream);
+        if let (ViewKind::Hero, Sampling::Adaptive(a)) = (kind, &mut p.sampling) {
+            if let Some(e) = a.hero_noise_target {
+                a.noise_target = e;
+            }
+        }
+        p
+    }
+
     /// The scene's camera for a view, resized to `size` when set (the horizontal field of
     /// view or orthographic width is kept).
     pub fn camera(&self, scene: &Scene, kind: ViewKind, angle: &ViewerAngle) -> Camera {

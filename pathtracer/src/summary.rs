@@ -65,18 +65,24 @@ fn exposure_words<S: Serializer>(automatic: &bool, s: S) -> Result<S::Ok, S::Err
 fn sampling_words<S: Serializer>(sampling: &Sampling, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(&match sampling {
         Sampling::Fixed => "fixed: spp path samples in every pixel for every AOV".to_string(),
-        Sampling::Adaptive(a) => format!(
-            "adaptive: tags/albedo/depth/normal from camera rays in stratified batches of {} \
-             until a pixel's samples agree (at most {}); radiance path traced from {} spp in \
-             batches of {} until the luminance's standard error is {} of its value (floored \
-             at {} of the image mean), at most spp",
-            a.geometry_batch,
-            a.geometry_max_spp,
-            a.radiance_min_spp,
-            a.radiance_batch,
-            a.noise_target,
-            a.noise_floor
-        ),
+        Sampling::Adaptive(a) => {
+            let mut words = format!(
+                "adaptive: tags/albedo/depth/normal from camera rays in stratified batches of \
+                 {} until a pixel's samples agree (at most {}); radiance path traced from {} \
+                 spp in batches of {} until the luminance's standard error is {} of its value \
+                 (floored at {} of the image mean), at most spp",
+                a.geometry_batch,
+                a.geometry_max_spp,
+                a.radiance_min_spp,
+                a.radiance_batch,
+                a.noise_target,
+                a.noise_floor
+            );
+            if let Some(e) = a.hero_noise_target {
+                words += &format!("; the hero view to {e} of its value");
+            }
+            words
+        }
     })
 }
 

@@ -70,12 +70,26 @@ pub struct VerifyOptions {
     pub print: export::StandConfig,
 }
 
+/// The hero pictures' noise target in `mia verify` (relative standard error of a pixel's
+/// luminance): the picture people look at. At 0.1 the demo design's hero views take about 18
+/// path samples per pixel instead of 6 at the other views' 0.25 (measured, PERFORMANCE.md).
+pub const HERO_NOISE_TARGET: f32 = 0.1;
+
+/// `mia verify`'s default adaptive sampling: [`pathtracer::AdaptiveSampling`]'s defaults
+/// (metrics from the geometry pass, pictures to a relative noise of 0.25), the hero view to
+/// [`HERO_NOISE_TARGET`].
+pub fn verify_adaptive() -> pathtracer::AdaptiveSampling {
+    pathtracer::AdaptiveSampling {
+        hero_noise_target: Some(HERO_NOISE_TARGET),
+        ..Default::default()
+    }
+}
+
 /// `mia verify`'s default sampling: the metrics' tags and albedo from camera rays until each
-/// pixel's samples agree, the pictures adaptively to a relative noise of 0.25 (see
-/// [`pathtracer::AdaptiveSampling`]'s defaults). The nominal view's extra renders, which are
-/// only scored, trace no radiance.
+/// pixel's samples agree, the pictures adaptively ([`verify_adaptive`]). The nominal view's
+/// extra renders, which are only scored, trace no radiance.
 pub fn fast_sampling() -> pathtracer::Sampling {
-    pathtracer::Sampling::Adaptive(pathtracer::AdaptiveSampling::default())
+    pathtracer::Sampling::Adaptive(verify_adaptive())
 }
 
 /// How verify rendered, for verify.json.
