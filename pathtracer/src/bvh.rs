@@ -7,6 +7,8 @@
 //! (profiled with callgrind: a third fewer instructions per ray); the decoded node costs 224
 //! instead of 80 bytes, a few MB for a mesh of 200k triangles. The traversal order
 //! (octant-sorted child slots, stack of node groups) is obvhs's `traverse!` macro, unchanged.
+//! Where the CPU has AVX the eight child boxes are tested in one 8-lane pass, else in two
+//! 4-lane ones; both give the same hit masks (tested).
 
 use crate::shape::{TriangleHit, WatertightRay};
 use glam::{Vec3A, Vec4};
@@ -407,6 +409,43 @@ mod tests {
             colours: None,
             triangles,
         }
+    }
+
+    /// The 8-lane AVX node test gives the 4-lane one's slot masks on every node, for rays
+    /// from everywhere (and short `tmax`), so the traversal does not depend on the CPU.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_and_sse_node_tests_agree() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            eprintln!("skipped: this CPU has no AVX");
+            return;
+        }
+        let mut rng = PixelSampler::new(3, 0, 0);
+        let accel = MeshAccel::new(&random_mesh(&mut rng, 2000));
+        let (mut checked, mut hits) = (0usize, 0usize);
+        for _ in 0..300 {
+            let o = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 4.0 - 2.0;
+            let target = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 1.6 - 0.8;
+            let d = (target - o).normalize();
+            let r = BoxRay::new(o.into(), d.into(), Vec3A::ONE / Vec3A::from(d));
+            let tmax = if rng.next_1d() < 0.3 {
+                0.5
+            } else {
+                f32::INFINITY
+            };
+            for node in &accel.nodes {
+                let sse = node.slots_sse(&r, tmax);
+                // SAFETY: AVX was detected above.
+                let avx = unsafe { node.slots_avx(&r, tmax) };
+                assert_eq!(sse, avx);
+                checked += 1;
+                hits += (sse != 0) as usize;
+            }
+        }
+        assert!(
+            hits > 1000 && hits < checked,
+            "{hits} of {checked} nodes hit"
+        );
     }
 
     #[test]
