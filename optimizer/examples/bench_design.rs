@@ -1,9 +1,11 @@
-//! Benchmark of `run_design` on the built-in demo pair (disk / star) in the default scene:
-//! prints wall time, per-stage timings, peak RSS, design-time IoU and mesh counts per run,
-//! then the median wall time.
+//! Benchmark of `run_design` on the built-in demo pair (disk / star), or the pair given by
+//! `--pair A B`, in the default scene: prints wall time, per-stage timings, the optimiser's
+//! per-phase times, peak RSS, design-time IoU and mesh counts per run, then the median wall
+//! time.
 //!
 //! `cargo run --release -p optimizer --example bench_design -- --grid 128 [--runs 3]
-//!  [--iters N] [--method automia|automia-dual|sar|hull] [--out DIR] [--config FILE]`
+//!  [--iters N] [--method automia|automia-dual|sar|hull] [--out DIR] [--config FILE]
+//!  [--pair FRONT MIRROR]`
 
 use optimizer::{run_design, DesignConfig, Method};
 use scenes::Scene;
@@ -22,6 +24,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut cfg = DesignConfig::default();
     let mut runs = 1usize;
     let mut out: Option<PathBuf> = None;
+    let mut pair: Option<(PathBuf, PathBuf)> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or(format!("{a} needs a value"));
@@ -35,6 +38,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 cfg.method = Method::parse(&v).ok_or(format!("--method: unknown method {v}"))?
             }
             "--out" => out = Some(PathBuf::from(value()?)),
+            "--pair" => {
+                let front = PathBuf::from(value()?);
+                let mirror = PathBuf::from(args.next().ok_or("--pair needs two images")?);
+                pair = Some((front, mirror));
+            }
             "--config" => {
                 let p = value()?;
                 let text = std::fs::read_to_string(&p).map_err(|e| format!("{p}: {e}"))?;
@@ -50,7 +58,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         Path::new("scenes/desk_mirror.toml"),
     )?;
     let tmp = tempfile::tempdir()?;
-    let (a, b) = dataset::demo::write_demo_pair(tmp.path(), 256)?;
+    let (a, b) = match pair {
+        Some(p) => p,
+        None => dataset::demo::write_demo_pair(tmp.path(), 256)?,
+    };
     println!(
         "bench_design: grid {}³, {} iterations, method {}, {} threads, {} run(s)",
         cfg.grid,
@@ -65,6 +76,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             Some(o) => o.join(format!("run{r}")),
             None => tmp.path().join(format!("run{r}")),
         };
+        optimizer::phases::reset();
         let t = Instant::now();
         let s = run_design(&scene, &a, &b, &cfg, &dir, false)?;
         let wall = t.elapsed().as_secs_f64();
@@ -88,6 +100,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             m.components,
             m.watertight
         );
+        let (phases, live) = optimizer::phases::report();
+        let sum: f64 = phases.iter().map(|p| p.1).sum();
+        println!("  optimiser phases (wall s, share of their sum {sum:.2} s; mean live share {live:.3}):");
+        for (name, secs) in phases {
+            println!(
+                "    {name:32} {secs:7.2} s {:5.1}%",
+                100.0 * secs / sum.max(1e-9)
+            );
+        }
     }
     walls.sort_by(f64::total_cmp);
     println!(

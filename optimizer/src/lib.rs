@@ -45,6 +45,8 @@ mod live;
 pub mod losses;
 /// The optimisation loop: `Problem`, `OptimState`, `optimise`.
 mod optimise;
+/// Per-phase timers of the optimisation loop (profiling; `bench_design` prints them).
+pub mod phases;
 /// Everything that changes with the iteration (density mapping, learning rate, ramps).
 mod schedule;
 /// Target images to masks and colours in the view frame.

@@ -15,6 +15,7 @@ use crate::losses::{
     colour_tv, density_regularisers, pixel_losses, robust_weights, LossTerms, PixelGrad,
     PixelLossWeights, RegWeights,
 };
+use crate::phases::{self, Phase};
 use crate::render::{
     design_views, sample_batch_angles, DesignView, MarchSettings, RayBatch, Volume, VolumeRenderer,
 };
@@ -219,7 +220,9 @@ where
             state.log.push(log_entry(problem, it, terms));
         }
         if pac_due(cfg, it) {
+            let t0 = std::time::Instant::now();
             scheduled_pac(problem, state, &mut ws, it);
+            phases::lap(Phase::Pac, t0);
         }
         state.next_iter = it + 1;
         bar.set_position(state.next_iter as u64);
@@ -325,7 +328,10 @@ fn iteration(
     let p = density_params(cfg, it);
     let plan = stage_plan(cfg, it);
     let lr = learning_rate(cfg, it);
+    let t0 = std::time::Instant::now();
     evaluate_field(problem, &state.field, ws, p);
+    phases::lap(Phase::Evaluate, t0);
+    phases::record_live(ws.live.voxels(), problem.geom.len());
     let mut terms = render_and_backpropagate(problem, &state.field, ws, it, settings, &plan);
     if plan.move_density {
         density_step(problem, state, ws, it, p, lr, logged, &mut terms);
@@ -356,6 +362,7 @@ fn render_and_backpropagate(
 ) -> LossTerms {
     let cfg = problem.cfg;
     let geom = problem.geom;
+    let t0 = std::time::Instant::now();
     let angles = cfg.render.angles_per_iteration.max(1);
     ws.views.clear();
     ws.views.extend((0..angles).map(|k| {
@@ -380,7 +387,9 @@ fn render_and_backpropagate(
         blocks: &ws.blocks,
     });
     let batch = &ws.batch;
+    let t0 = phases::lap(Phase::Sample, t0);
     let pixels = ws.renderer.forward(&vols, batch, settings);
+    let t0 = phases::lap(Phase::Forward, t0);
 
     // Pixel losses per view and angle, each angle weighted by the robust objective.
     let mut terms = LossTerms::default();
@@ -421,6 +430,7 @@ fn render_and_backpropagate(
     }
 
     let n = geom.n;
+    let t0 = phases::lap(Phase::Losses, t0);
     ws.renderer.backward(n, &ws.pgrads, field.colours.len() > 1);
     // Points lie in live blocks only, so only live runs need clearing.
     let live = &ws.live;
@@ -441,6 +451,7 @@ fn render_and_backpropagate(
         plan.move_density,
         plan.move_colour,
     );
+    phases::lap(Phase::Backward, t0);
     terms
 }
 
@@ -494,6 +505,7 @@ fn density_step(
     let cfg = problem.cfg;
     let geom = problem.geom;
     let n = geom.n;
+    let t0 = std::time::Instant::now();
     let live = &ws.live;
     clear_live(&mut ws.grad_occ, n, live);
     if cfg.ivp.enabled
@@ -527,6 +539,7 @@ fn density_step(
     terms.tv = rv.tv;
     terms.sparsity = rv.sparsity;
     terms.binarisation = rv.binarisation;
+    let t0 = phases::lap(Phase::Regularisers, t0);
     if cfg.ivp.enabled {
         terms.ivp = ivp_loss(
             n,
@@ -562,6 +575,7 @@ fn density_step(
         Some(&ws.frozen),
         (-LOGIT_BOUND, LOGIT_BOUND),
     );
+    phases::lap(Phase::DensityAdam, t0);
 }
 
 /// The colours' step: colour TV, then Adam on the live voxels of every colour field.
@@ -579,6 +593,7 @@ fn colour_step(
     let live = &ws.live;
     let lr_c = lr * cfg.adam.colour_lr_factor * plan.colour_lr_factor;
     for (f, colour) in state.field.colours.iter_mut().enumerate() {
+        let t0 = std::time::Instant::now();
         terms.colour_tv += colour_tv(
             &geom,
             &ws.occ,
@@ -590,6 +605,7 @@ fn colour_step(
             &mut ws.grad_colour[f],
             logged,
         );
+        let t0 = phases::lap(Phase::ColourTv, t0);
         state.adam_colours[f].step_live(
             &cfg.adam,
             lr_c,
@@ -600,6 +616,7 @@ fn colour_step(
             None,
             (0.0, 1.0),
         );
+        phases::lap(Phase::ColourAdam, t0);
     }
 }
 

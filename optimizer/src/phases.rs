@@ -1,0 +1,107 @@
+//! Per-phase wall-clock timers of the optimisation loop, for profiling (`bench_design`
+//! prints them). Process-wide counters: one `Instant::now()` pair per phase and iteration,
+//! which costs nothing next to an iteration (tens of milliseconds), and nothing the
+//! optimiser computes depends on them.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// The phases of one iteration, in loop order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Logits → occupancy and density, block maxima, the live set.
+    Evaluate,
+    /// The iteration's views and ray batch.
+    Sample,
+    /// The forward march of every ray.
+    Forward,
+    /// Pixel losses and their gradients.
+    Losses,
+    /// Backward march, clearing the gradients, the deterministic scatter.
+    Backward,
+    /// Grid regularisers on the occupancy (and IVP's interior mask).
+    Regularisers,
+    /// IVP's loss, the chain rule to the logits, Adam on the logits.
+    DensityAdam,
+    /// Colour TV.
+    ColourTv,
+    /// Adam on the colours.
+    ColourAdam,
+    /// PAC during the run.
+    Pac,
+}
+
+const PHASES: [Phase; 10] = [
+    Phase::Evaluate,
+    Phase::Sample,
+    Phase::Forward,
+    Phase::Losses,
+    Phase::Backward,
+    Phase::Regularisers,
+    Phase::DensityAdam,
+    Phase::ColourTv,
+    Phase::ColourAdam,
+    Phase::Pac,
+];
+
+static NANOS: [AtomicU64; 10] = [const { AtomicU64::new(0) }; 10];
+/// The live set's share of the grid summed over iterations (parts per million), and the
+/// iterations counted.
+static LIVE: [AtomicU64; 2] = [const { AtomicU64::new(0) }; 2];
+
+impl Phase {
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Evaluate => "evaluate + blocks + live set",
+            Phase::Sample => "views + ray batch",
+            Phase::Forward => "forward march",
+            Phase::Losses => "pixel losses",
+            Phase::Backward => "backward + scatter",
+            Phase::Regularisers => "grid regularisers + interior",
+            Phase::DensityAdam => "IVP + chain rule + logit Adam",
+            Phase::ColourTv => "colour TV",
+            Phase::ColourAdam => "colour Adam",
+            Phase::Pac => "PAC",
+        }
+    }
+}
+
+/// Adds the time since `since` to `phase`; returns now, the start of the next phase.
+#[inline]
+pub fn lap(phase: Phase, since: Instant) -> Instant {
+    let now = Instant::now();
+    NANOS[phase as usize].fetch_add((now - since).as_nanos() as u64, Ordering::Relaxed);
+    now
+}
+
+/// Records one iteration's live-set size (`voxels` of `len`), in parts per million.
+pub fn record_live(voxels: usize, len: usize) {
+    LIVE[0].fetch_add(
+        (voxels as u64 * 1_000_000) / len.max(1) as u64,
+        Ordering::Relaxed,
+    );
+    LIVE[1].fetch_add(1, Ordering::Relaxed);
+}
+
+/// Seconds per phase since the process started (or the last [`reset`]), and the mean
+/// live share of the grid.
+pub fn report() -> (Vec<(&'static str, f64)>, f64) {
+    let times = PHASES
+        .iter()
+        .map(|&p| {
+            (
+                p.name(),
+                NANOS[p as usize].load(Ordering::Relaxed) as f64 * 1e-9,
+            )
+        })
+        .collect();
+    let iters = LIVE[1].load(Ordering::Relaxed).max(1) as f64;
+    (times, LIVE[0].load(Ordering::Relaxed) as f64 * 1e-6 / iters)
+}
+
+/// Zeroes every counter.
+pub fn reset() {
+    for a in NANOS.iter().chain(LIVE.iter()) {
+        a.store(0, Ordering::Relaxed);
+    }
+}
