@@ -100,10 +100,14 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             m.components,
             m.watertight
         );
-        let (phases, live) = optimizer::phases::report();
-        let sum: f64 = phases.iter().map(|p| p.1).sum();
-        println!("  optimiser phases (wall s, share of their sum {sum:.2} s; mean live share {live:.3}):");
-        for (name, secs) in phases {
+        let rep = optimizer::phases::report();
+        let sum: f64 = rep.seconds.iter().map(|p| p.1).sum();
+        println!(
+            "  optimiser phases (wall s, share of their sum {sum:.2} s; per iteration: live \
+             share {:.3}, {:.0} recorded ray points):",
+            rep.live_share, rep.points
+        );
+        for (name, secs) in rep.seconds {
             println!(
                 "    {name:32} {secs:7.2} s {:5.1}%",
                 100.0 * secs / sum.max(1e-9)

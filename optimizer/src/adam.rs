@@ -117,7 +117,15 @@ impl Adam {
         let t = self.steps as i32;
         let c1 = 1.0 - cfg.beta1.powi(t);
         let c2 = 1.0 - cfg.beta2.powi(t);
-        let (b1, b2, eps) = (cfg.beta1, cfg.beta2, cfg.eps);
+        let k = AdamStep {
+            lr,
+            b1: cfg.beta1,
+            b2: cfg.beta2,
+            eps: cfg.eps,
+            c1,
+            c2,
+            bounds,
+        };
         let n = live.n;
         let row_len = n * width;
         params
@@ -134,35 +142,83 @@ impl Adam {
                 for &(x0, x1) in live.runs(y, z) {
                     let (s, e) = (x0 as usize * width, x1 as usize * width);
                     let (p, m, v, g) = (&mut p[s..e], &mut m[s..e], &mut v[s..e], &g[s..e]);
-                    // Branch-free bodies (a frozen entry keeps its old values by selection),
-                    // so the compiler vectorises them.
-                    let update = |p: f32, m: f32, v: f32, g: f32| {
-                        let m = b1 * m + (1.0 - b1) * g;
-                        let v = b2 * v + (1.0 - b2) * g * g;
-                        let step = lr * (m / c1) / ((v / c2).sqrt() + eps);
-                        ((p - step).clamp(bounds.0, bounds.1), m, v)
-                    };
-                    match frozen {
-                        Some(f) => {
-                            assert_eq!(width, 1, "frozen entries are per voxel");
-                            let f = &f[row * n + s..row * n + e];
-                            for k in 0..p.len() {
-                                let (np, nm, nv) = update(p[k], m[k], v[k], g[k]);
-                                let keep = f[k];
-                                p[k] = if keep { p[k] } else { np };
-                                m[k] = if keep { m[k] } else { nm };
-                                v[k] = if keep { v[k] } else { nv };
-                            }
-                        }
-                        None => {
-                            for k in 0..p.len() {
-                                (p[k], m[k], v[k]) = update(p[k], m[k], v[k], g[k]);
-                            }
-                        }
+                    let f = frozen.map(|f| {
+                        assert_eq!(width, 1, "frozen entries are per voxel");
+                        &f[row * n + s..row * n + e]
+                    });
+                    #[cfg(target_arch = "x86_64")]
+                    if crate::cpu::has_v3() {
+                        // SAFETY: the features adam_run_v3 is compiled for were detected.
+                        unsafe { adam_run_v3(&k, p, m, v, g, f) };
+                        continue;
                     }
+                    adam_run(&k, p, m, v, g, f);
                 }
             });
     }
+}
+
+/// One step's constants.
+struct AdamStep {
+    lr: f32,
+    b1: f32,
+    b2: f32,
+    eps: f32,
+    c1: f32,
+    c2: f32,
+    bounds: (f32, f32),
+}
+
+/// Adam on one run of entries. Branch-free bodies (a frozen entry keeps its old values by
+/// selection), so the compiler vectorises them.
+#[inline(always)]
+fn adam_run(
+    k: &AdamStep,
+    p: &mut [f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    g: &[f32],
+    frozen: Option<&[bool]>,
+) {
+    let update = |p: f32, m: f32, v: f32, g: f32| {
+        let m = k.b1 * m + (1.0 - k.b1) * g;
+        let v = k.b2 * v + (1.0 - k.b2) * g * g;
+        let step = k.lr * (m / k.c1) / ((v / k.c2).sqrt() + k.eps);
+        ((p - step).clamp(k.bounds.0, k.bounds.1), m, v)
+    };
+    match frozen {
+        Some(f) => {
+            for i in 0..p.len() {
+                let (np, nm, nv) = update(p[i], m[i], v[i], g[i]);
+                let keep = f[i];
+                p[i] = if keep { p[i] } else { np };
+                m[i] = if keep { m[i] } else { nm };
+                v[i] = if keep { v[i] } else { nv };
+            }
+        }
+        None => {
+            for i in 0..p.len() {
+                (p[i], m[i], v[i]) = update(p[i], m[i], v[i], g[i]);
+            }
+        }
+    }
+}
+
+/// [`adam_run`] compiled for x86-64-v3 (`crate::cpu`).
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`crate::cpu::has_v3`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn adam_run_v3(
+    k: &AdamStep,
+    p: &mut [f32],
+    m: &mut [f32],
+    v: &mut [f32],
+    g: &[f32],
+    frozen: Option<&[bool]>,
+) {
+    adam_run(k, p, m, v, g, frozen)
 }
 
 #[cfg(test)]

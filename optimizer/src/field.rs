@@ -64,9 +64,36 @@ pub struct DensityParams {
     pub b: f32,
 }
 
-#[inline]
+/// The logistic function, with [`exp_poly`] instead of libm's `expf`, so loops over it
+/// vectorise (the full-grid evaluation runs it on every voxel, every iteration).
+#[inline(always)]
 pub fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
+    1.0 / (1.0 + exp_poly(-x))
+}
+
+/// `e^x` for `x` clamped to [−87, 88], within about 2 ulp of `expf` (Cephes' `expf`
+/// reduction and polynomial): `x = k·ln 2 + r` with `|r| ≤ ln 2 / 2`, a degree-6 polynomial
+/// for `e^r`, then `2^k` put in the exponent bits. Written by hand, branch-free and without
+/// libm calls, because libm's `expf` is a call the compiler cannot vectorise, and the crates
+/// that vectorise it (`wide`, `sleef`) would tie the grid code to their vector types.
+#[inline(always)]
+pub fn exp_poly(x: f32) -> f32 {
+    const LOG2E: f32 = std::f32::consts::LOG2_E;
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    // Adding and subtracting 1.5·2^23 rounds to the nearest integer (|x·log2 e| < 2^22).
+    const ROUND: f32 = 12_582_912.0;
+    let x = x.clamp(-87.0, 88.0);
+    let k = (x * LOG2E + ROUND) - ROUND;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let r2 = r * r;
+    let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
+        + 1.666_666_5e-1)
+        * r
+        + 0.5;
+    let e = p * r2 + r + 1.0;
+    let scale = f32::from_bits(((k as i32 + 127) as u32) << 23);
+    e * scale
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -111,18 +138,22 @@ impl DesignField {
         let len = self.geom.len();
         occupancy.resize(len, 0.0);
         density.resize(len, 0.0);
+        let plane = self.geom.n * self.geom.n;
         occupancy
-            .par_iter_mut()
-            .zip(density.par_iter_mut())
-            .zip(self.logits.par_iter().zip(self.region.par_iter()))
-            .for_each(|((o, d), (&l, &r))| {
-                if r {
-                    *o = sigmoid(p.t1 * l - p.b);
-                    *d = (*o * p.t2).clamp(0.0, 1.0);
-                } else {
-                    *o = 0.0;
-                    *d = 0.0;
+            .par_chunks_mut(plane)
+            .zip(density.par_chunks_mut(plane))
+            .zip(
+                self.logits
+                    .par_chunks(plane)
+                    .zip(self.region.par_chunks(plane)),
+            )
+            .for_each(|((o, d), (l, r))| {
+                #[cfg(target_arch = "x86_64")]
+                if crate::cpu::has_v3() {
+                    // SAFETY: the features evaluate_plane_v3 is compiled for were detected.
+                    return unsafe { evaluate_plane_v3(p, l, r, o, d) };
                 }
+                evaluate_plane(p, l, r, o, d)
             });
     }
 
@@ -149,6 +180,28 @@ impl DesignField {
             })
             .collect()
     }
+}
+
+/// Occupancy and density of one z-plane: a straight branch-free loop (the region selects)
+/// that the compiler vectorises.
+#[inline(always)]
+fn evaluate_plane(p: DensityParams, l: &[f32], r: &[bool], o: &mut [f32], d: &mut [f32]) {
+    for i in 0..o.len() {
+        let occ = sigmoid(p.t1 * l[i] - p.b);
+        let occ = if r[i] { occ } else { 0.0 };
+        o[i] = occ;
+        d[i] = (occ * p.t2).clamp(0.0, 1.0);
+    }
+}
+
+/// [`evaluate_plane`] compiled for x86-64-v3 (`crate::cpu`).
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`crate::cpu::has_v3`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn evaluate_plane_v3(p: DensityParams, l: &[f32], r: &[bool], o: &mut [f32], d: &mut [f32]) {
+    evaluate_plane(p, l, r, o, d)
 }
 
 /// Largest density in blocks of `size`³ voxels (each block also covers the next voxel on
@@ -191,7 +244,15 @@ impl BlockGrid {
     pub fn max_at(&self, base: [usize; 3]) -> f32 {
         let s = self.size;
         let nb = self.blocks;
-        self.max[((base[2] / s) * nb + base[1] / s) * nb + base[0] / s]
+        // Every ray point asks this: shifts for power-of-two blocks (the default 4), not
+        // three integer divisions.
+        let sh = s.trailing_zeros();
+        let b = if s == 1 << sh {
+            [base[0] >> sh, base[1] >> sh, base[2] >> sh]
+        } else {
+            [base[0] / s, base[1] / s, base[2] / s]
+        };
+        self.max[(b[2] * nb + b[1]) * nb + b[0]]
     }
 }
 
@@ -199,6 +260,20 @@ impl BlockGrid {
 mod tests {
     use super::*;
     use glam::Vec3;
+
+    #[test]
+    fn polynomial_exp_matches_libm() {
+        let mut worst = 0.0f32;
+        for k in -8700..8800 {
+            let x = k as f32 * 0.01 + 0.003;
+            let (a, b) = (exp_poly(x), x.exp());
+            worst = worst.max(((a - b) / b).abs());
+        }
+        assert!(worst < 4e-7, "relative error {worst}");
+        assert_eq!(exp_poly(0.0), 1.0);
+        assert!(sigmoid(-200.0) >= 0.0 && sigmoid(-200.0) < 1e-37);
+        assert_eq!(sigmoid(200.0), 1.0);
+    }
 
     #[test]
     fn init_cube_region_and_block_maxima() {

@@ -28,6 +28,8 @@ mod coarse;
 /// `DesignConfig`: the method, the grid, the targets' segmentation, the schedule, and each
 /// stage's configuration.
 mod config;
+/// Run-time choice of the x86-64-v3 path of the per-voxel loops.
+mod cpu;
 /// `run_design`: the design run as named steps.
 mod design;
 /// Euclidean distance transform of a mask (PWA's far weights).

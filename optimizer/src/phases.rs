@@ -45,9 +45,10 @@ const PHASES: [Phase; 10] = [
 ];
 
 static NANOS: [AtomicU64; 10] = [const { AtomicU64::new(0) }; 10];
-/// The live set's share of the grid summed over iterations (parts per million), and the
-/// iterations counted.
-static LIVE: [AtomicU64; 2] = [const { AtomicU64::new(0) }; 2];
+/// The live set's share of the grid summed over iterations (parts per million), the
+/// iterations counted, and the ray points the forward march recorded (the non-empty ones,
+/// each an 8-corner gather).
+static LIVE: [AtomicU64; 3] = [const { AtomicU64::new(0) }; 3];
 
 impl Phase {
     pub fn name(self) -> &'static str {
@@ -83,10 +84,24 @@ pub fn record_live(voxels: usize, len: usize) {
     LIVE[1].fetch_add(1, Ordering::Relaxed);
 }
 
-/// Seconds per phase since the process started (or the last [`reset`]), and the mean
-/// live share of the grid.
-pub fn report() -> (Vec<(&'static str, f64)>, f64) {
-    let times = PHASES
+/// Records the ray points one forward march recorded.
+pub fn record_points(points: usize) {
+    LIVE[2].fetch_add(points as u64, Ordering::Relaxed);
+}
+
+/// What the counters hold.
+pub struct PhaseReport {
+    /// Seconds per phase, in loop order.
+    pub seconds: Vec<(&'static str, f64)>,
+    /// Mean live share of the grid per iteration.
+    pub live_share: f64,
+    /// Mean recorded (non-empty) ray points per iteration.
+    pub points: f64,
+}
+
+/// The counters since the process started (or the last [`reset`]).
+pub fn report() -> PhaseReport {
+    let seconds = PHASES
         .iter()
         .map(|&p| {
             (
@@ -96,7 +111,11 @@ pub fn report() -> (Vec<(&'static str, f64)>, f64) {
         })
         .collect();
     let iters = LIVE[1].load(Ordering::Relaxed).max(1) as f64;
-    (times, LIVE[0].load(Ordering::Relaxed) as f64 * 1e-6 / iters)
+    PhaseReport {
+        seconds,
+        live_share: LIVE[0].load(Ordering::Relaxed) as f64 * 1e-6 / iters,
+        points: LIVE[2].load(Ordering::Relaxed) as f64 / iters,
+    }
 }
 
 /// Zeroes every counter.

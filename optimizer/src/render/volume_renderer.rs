@@ -79,9 +79,12 @@ impl VolumeRenderer {
                 }
             });
         self.pixels.clear();
+        let mut points = 0;
         for rec in &self.records[..nchunks] {
             self.pixels.extend_from_slice(&rec.pixels);
+            points += rec.points.len();
         }
+        crate::phases::record_points(points);
         &self.pixels
     }
 
