@@ -226,6 +226,46 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_x86_64_v3_step_gives_the_same_bits() {
+        if !crate::cpu::has_v3() {
+            eprintln!("skipped: this CPU has no AVX2/FMA, so the v3 path never runs here");
+            return;
+        }
+        let len = 517;
+        let f = |k: usize, s: f32| (0..len).map(move |i| ((i * k) % 97) as f32 * s - 0.3);
+        let k = AdamStep {
+            lr: 0.05,
+            b1: 0.9,
+            b2: 0.999,
+            eps: 1e-8,
+            c1: 0.19,
+            c2: 0.002,
+            bounds: (-0.5, 0.5),
+        };
+        let g: Vec<f32> = f(31, 0.01).collect();
+        let frozen: Vec<bool> = (0..len).map(|i| i % 5 == 0).collect();
+        for fr in [None, Some(&frozen[..])] {
+            let mut a: [Vec<f32>; 3] = [
+                f(7, 0.01).collect(),
+                f(11, 0.001).collect(),
+                f(13, 1e-4).collect(),
+            ];
+            let mut b = a.clone();
+            let [p, m, v] = &mut a;
+            adam_run(&k, p, m, v, &g, fr);
+            let [p, m, v] = &mut b;
+            // SAFETY: the features were detected above.
+            #[cfg(target_arch = "x86_64")]
+            unsafe {
+                adam_run_v3(&k, p, m, v, &g, fr)
+            };
+            let bits =
+                |v: &[Vec<f32>; 3]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b));
+        }
+    }
+
+    #[test]
     fn minimises_a_quadratic_and_respects_frozen_and_bounds() {
         let cfg = AdamConfig::default();
         let mut a = Adam::new(3);

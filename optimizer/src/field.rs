@@ -276,6 +276,35 @@ mod tests {
     }
 
     #[test]
+    fn the_x86_64_v3_evaluation_gives_the_same_bits() {
+        if !crate::cpu::has_v3() {
+            eprintln!("skipped: this CPU has no AVX2/FMA, so the v3 path never runs here");
+            return;
+        }
+        let len = 1003;
+        let l: Vec<f32> = (0..len)
+            .map(|i| ((i * 7919) % 601) as f32 * 0.1 - 30.0)
+            .collect();
+        let r: Vec<bool> = (0..len).map(|i| i % 7 != 0).collect();
+        let p = DensityParams {
+            t1: 2.3,
+            t2: 0.4,
+            b: 0.7,
+        };
+        let (mut o1, mut d1) = (vec![0.0; len], vec![0.0; len]);
+        let (mut o2, mut d2) = (vec![0.0; len], vec![0.0; len]);
+        evaluate_plane(p, &l, &r, &mut o1, &mut d1);
+        // SAFETY: the features were detected above.
+        #[cfg(target_arch = "x86_64")]
+        unsafe {
+            evaluate_plane_v3(p, &l, &r, &mut o2, &mut d2)
+        };
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&o1), bits(&o2));
+        assert_eq!(bits(&d1), bits(&d2));
+    }
+
+    #[test]
     fn init_cube_region_and_block_maxima() {
         let geom = GridGeometry {
             n: 20,
