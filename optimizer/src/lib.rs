@@ -28,6 +28,8 @@ mod coarse;
 /// `DesignConfig`: the method, the grid, the targets' segmentation, the schedule, and each
 /// stage's configuration.
 mod config;
+/// Run-time choice of the x86-64-v3 path of the per-voxel loops.
+mod cpu;
 /// `run_design`: the design run as named steps.
 mod design;
 /// Euclidean distance transform of a mask (PWA's far weights).
@@ -45,6 +47,8 @@ mod live;
 pub mod losses;
 /// The optimisation loop: `Problem`, `OptimState`, `optimise`.
 mod optimise;
+/// Per-phase timers of the optimisation loop (profiling; `bench_design` prints them).
+pub mod phases;
 /// Everything that changes with the iteration (density mapping, learning rate, ramps).
 mod schedule;
 /// Target images to masks and colours in the view frame.
