@@ -33,6 +33,10 @@ use rayon::prelude::*;
 use scenes::{Scene, ViewerAngle};
 use serde::{Deserialize, Serialize};
 
+/// Timed checkpoints keep at least this many times their own write time apart (at most
+/// about 5% of the run spent writing them).
+const CHECKPOINT_SHARE_INVERSE: f64 = 20.0;
+
 /// Logits are kept in this range (occupancy saturates long before).
 const LOGIT_BOUND: f32 = 30.0;
 
@@ -211,6 +215,10 @@ where
     let settings = problem.settings();
     let first = state.next_iter;
     let mut last_checkpoint = std::time::Instant::now();
+    // How long the last checkpoint took to write: the timed interval is at least
+    // `CHECKPOINT_SHARE_INVERSE` times that, so a large grid (805 MB at 256³) does not spend
+    // a fifth of its run writing checkpoints.
+    let mut last_write_s = 0.0f64;
     for it in first..end {
         // Loss values are summed on logged iterations only (the gradients need no sums).
         let logged = it.is_multiple_of(cfg.output.log_every) || it + 1 == cfg.iters;
@@ -237,10 +245,16 @@ where
             && state.next_iter.is_multiple_of(cfg.output.checkpoint_every)
             && state.next_iter < cfg.iters;
         let timed = cfg.output.checkpoint_every_s > 0.0
-            && last_checkpoint.elapsed().as_secs_f64() >= cfg.output.checkpoint_every_s
+            && last_checkpoint.elapsed().as_secs_f64()
+                >= cfg
+                    .output
+                    .checkpoint_every_s
+                    .max(CHECKPOINT_SHARE_INVERSE * last_write_s)
             && state.next_iter < cfg.iters;
         if stop || scheduled || timed {
+            let started = std::time::Instant::now();
             checkpoint(state)?;
+            last_write_s = started.elapsed().as_secs_f64();
             last_checkpoint = std::time::Instant::now();
         }
         if stop {

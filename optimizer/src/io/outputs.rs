@@ -22,7 +22,8 @@ pub struct OutputConfig {
     pub checkpoint_every: usize,
     /// Also checkpoint when this many seconds of wall time have passed since the last one
     /// (30; 0: by iterations only), so a run killed early at a small grid (where 200
-    /// iterations are most of the run) still leaves something to `--resume`.
+    /// iterations are most of the run) still leaves something to `--resume`. The interval
+    /// is at least 20 times the last checkpoint's write time, so large grids write less often.
     pub checkpoint_every_s: f64,
     /// Stop after this many iterations in this session, leaving a checkpoint to resume from
     /// (0: run to the end). Splits long runs into slices.
