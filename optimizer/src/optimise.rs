@@ -562,6 +562,7 @@ fn density_step(
         Some(&ws.frozen),
         (-LOGIT_BOUND, LOGIT_BOUND),
     );
+    crate::stabilisers::ivp_floor(&mut state.field.logits, interior, p, &cfg.ivp);
 }
 
 /// The colours' step: colour TV, then Adam on the live voxels of every colour field.

@@ -107,10 +107,13 @@ fn pac_removes_a_floater_that_only_one_view_accepts() {
 
 #[test]
 fn pwa_makes_far_strays_cost_more_than_near_ones() {
-    let cfg = DesignConfig {
+    // The released code's isotropic form (the paper's anisotropic one is tested in
+    // stabilisers_paper.rs): the weight grows with the distance alone.
+    let mut cfg = DesignConfig {
         grid: 24,
         ..Default::default()
     };
+    cfg.pwa.form = optimizer::stabilisers::PwaForm::Distance;
     let o = common::problem_for(common::scene(Projection::Perspective), cfg.clone(), &|g| {
         common::cube(g, 8, 16)
     });

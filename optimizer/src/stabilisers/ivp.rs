@@ -1,7 +1,15 @@
-//! IVP: interior volume preservation. A voxel is interior when its k³ neighbourhood is all
-//! occupied (`o > occupied`); the loss `weight · mean_interior(relu(floor − o)²)` keeps such
-//! voxels solid, so the carving losses (which see the interior only through saturated rays)
-//! and the sparsity term cannot hollow the object out.
+//! IVP: internal voxel preservation. A voxel is solid when its occupancy exceeds `occupied`
+//! (the paper's γ) and internal when its whole k³ neighbourhood Ω is solid; internal voxels
+//! are held at the density floor `floor` (the paper's ρ_min), so the carving losses (which
+//! see the interior only through saturated rays) and the sparsity term cannot hollow the
+//! object out. Two forms (`mode`):
+//! - `floor` (default, the paper): after every density step the logits of internal voxels
+//!   are raised to the value whose occupancy is `floor` at the current mapping — a hard
+//!   floor, the projection `ρ(x) ← max(ρ(x), ρ_min)`.
+//! - `loss` (the released code): the soft penalty `weight · mean_internal(relu(floor − o)²)`.
+//!   Internal voxels already have `o > occupied` = 0.4, so with floor 0.6 the penalty is at
+//!   most `0.1 · 0.04` and its gradient per voxel `0.04 / count`: too weak to hold anything
+//!   against the sparsity term (docs/stabilisers.md).
 //!
 //! "Occupied" is taken after filling enclosed cavities (empty voxels the grid's border cannot
 //! reach through empty voxels): otherwise a cavity that has begun to open un-marks the voxels
@@ -9,21 +17,36 @@
 //! the inside out — the very hollowing IVP exists to stop.
 
 use crate::error::{ConfigError, EVERY_AT_LEAST_ONE};
+use crate::field::DensityParams;
 use crate::grid::GridGeometry;
 use crate::live::LiveSet;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// IVP: interior volume preservation.
+/// How IVP holds internal voxels at the floor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IvpMode {
+    /// A hard floor on the occupancy of internal voxels after every density step (the paper).
+    #[default]
+    Floor,
+    /// The soft penalty `weight · mean(relu(floor − o)²)` (the released code).
+    Loss,
+}
+
+/// IVP: internal voxel preservation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IvpConfig {
     pub enabled: bool,
+    /// `floor` (default, the paper's hard floor) or `loss` (the released code's penalty).
+    pub mode: IvpMode,
     /// A voxel is occupied when its occupancy `sigmoid(t1·logit − b)` exceeds this (0.4).
     pub occupied: f32,
     /// A voxel is interior when its `kernel`³ neighbourhood is all occupied (5).
     pub kernel: usize,
-    /// Occupancy floor enforced in the interior: loss `weight · mean(relu(floor − o)²)`.
+    /// Occupancy floor of internal voxels (0.6); in `loss` mode the penalty
+    /// `weight · mean(relu(floor − o)²)` (weight 0.1).
     pub floor: f32,
     pub weight: f32,
     /// Recompute the interior every this many iterations (10).
@@ -34,6 +57,7 @@ impl Default for IvpConfig {
     fn default() -> Self {
         IvpConfig {
             enabled: true,
+            mode: IvpMode::Floor,
             occupied: 0.4,
             kernel: 5,
             floor: 0.6,
@@ -51,6 +75,12 @@ impl IvpConfig {
             ("ivp.weight", self.weight),
         ])?;
         ConfigError::unit("ivp.occupied", self.occupied)?;
+        if !(self.floor > 0.0 && self.floor < 1.0) {
+            return Err(ConfigError::rule(format!(
+                "ivp.floor: {} must lie strictly between 0 and 1",
+                self.floor
+            )));
+        }
         if self.kernel.is_multiple_of(2) {
             return Err(ConfigError::rule(format!(
                 "ivp.kernel: {} must be odd",
@@ -137,7 +167,35 @@ fn fill_cavities(geom: &GridGeometry, solid: &mut [u8]) {
     }
 }
 
-/// Adds the IVP gradient (with respect to the occupancy) to `grad`; returns the loss.
+/// The hard floor (`floor` mode; otherwise nothing): raises the logit of every internal voxel
+/// to the one whose occupancy `sigmoid(t1·l − b)` is `floor` under `p`. Returns how many
+/// logits it raised.
+pub fn ivp_floor(
+    logits: &mut [f32],
+    interior: &[bool],
+    p: DensityParams,
+    cfg: &IvpConfig,
+) -> usize {
+    if !cfg.enabled || cfg.mode != IvpMode::Floor || interior.len() != logits.len() {
+        return 0;
+    }
+    let floor_logit = ((cfg.floor / (1.0 - cfg.floor)).ln() + p.b) / p.t1.max(1e-6);
+    logits
+        .par_iter_mut()
+        .zip(interior.par_iter())
+        .map(|(l, &inside)| {
+            if inside && *l < floor_logit {
+                *l = floor_logit;
+                1
+            } else {
+                0
+            }
+        })
+        .sum()
+}
+
+/// Adds the IVP gradient (with respect to the occupancy) to `grad`; returns the loss (0 in
+/// `floor` mode, where [`ivp_floor`] holds the interior instead).
 /// `count` is the number of interior voxels; interior voxels are occupied, hence live, so
 /// only the live runs of each row are visited.
 pub fn ivp_loss(
@@ -149,7 +207,7 @@ pub fn ivp_loss(
     live: &LiveSet,
     grad: &mut [f32],
 ) -> f32 {
-    if count == 0 {
+    if count == 0 || cfg.mode != IvpMode::Loss {
         return 0.0;
     }
     let k = cfg.weight / count as f32;
@@ -198,7 +256,10 @@ mod tests {
                 }
             })
             .collect();
-        let cfg = IvpConfig::default();
+        let cfg = IvpConfig {
+            mode: IvpMode::Loss,
+            ..Default::default()
+        };
         let mut int = Vec::new();
         interior_mask(&geom, &occ, &cfg, &mut int);
         for i in 0..geom.len() {

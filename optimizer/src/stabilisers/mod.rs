@@ -7,7 +7,10 @@ mod pac;
 mod pwa;
 mod scd;
 
-pub use ivp::{interior_mask, ivp_loss, IvpConfig};
-pub use pac::{component_score, drop_small_solids, pac, PacConfig, PacReport, PacScoring};
-pub use pwa::{far_weights, PwaConfig, ViewTargets};
+pub use ivp::{interior_mask, ivp_floor, ivp_loss, IvpConfig, IvpMode};
+pub use pac::{
+    component_scores, drop_small_solids, keep_components, pac, ComponentScore, PacConfig,
+    PacReport, PacScoring,
+};
+pub use pwa::{far_weights, position_ratio, PwaConfig, PwaForm, ViewTargets};
 pub use scd::{ScdConfig, ScdMode, Stage, StagePlan};

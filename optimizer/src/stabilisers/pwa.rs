@@ -1,11 +1,18 @@
-//! PWA: the distance-weighted shape loss's pixel weights, and the per-view target arrays the
-//! losses read.
+//! PWA: position-weighted anisotropy, the distance-weighted shape loss's pixel weights, and
+//! the per-view target arrays the losses read.
 //!
-//! Far weight `f = 1 + (w_max − 1)(d / d_max)^q`, `d` the distance in pixels to the target
-//! mask (0 on it), `d_max` the largest `d` in the image: a stray pixel far from the picture
-//! costs up to `w_max` times one next to it, so distant floaters are removed first. BCE
-//! weight = edge emphasis `1 + edge_gain·exp(−d_edge / edge_scale)` × far weight, with
-//! `d_edge` the distance to the mask's boundary (on either side).
+//! The paper weights each pixel `u` of the projection plane by where it lies relative to the
+//! target mask, from two distances: `d_min(u)` to the nearest mask pixel (0 on the mask) and
+//! `d_max(u)` to the farthest one. Their ratio `r(u) = d_min(u) / d_max(u)` is 0 on the mask
+//! and tends to 1 far away; for a pixel at a given distance it is larger off the mask's narrow
+//! side than off its long side (the weight is anisotropic: a stray pixel beside a long stroke,
+//! which the stroke's own blur and the other view's geometry readily produce, costs less than
+//! one at the same distance where the picture has nothing). Far weight
+//! `f = 1 + (w_max − 1)(r / r_max)^q`, `r_max` the largest ratio in the image, so the weights
+//! span 1 … w_max as in the released code, which uses the isotropic `d_min / max d_min`
+//! instead (`form = "distance"`). BCE weight = edge emphasis
+//! `1 + edge_gain·exp(−d_edge / edge_scale)` × far weight, with `d_edge` the distance to the
+//! mask's boundary (on either side).
 
 use crate::distance::distance_to;
 use crate::error::ConfigError;
@@ -13,15 +20,28 @@ use crate::losses::ShapeLossConfig;
 use crate::targets::Target;
 use serde::{Deserialize, Serialize};
 
-/// PWA: progressive (distance-)weighted shape loss.
+/// How the far weight grows away from the mask.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PwaForm {
+    /// `d_min(u) / d_max(u)`, per pixel (the paper).
+    #[default]
+    Anisotropic,
+    /// `d_min(u) / max_u d_min(u)` (the released code).
+    Distance,
+}
+
+/// PWA: position-weighted anisotropy of the shape loss.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PwaConfig {
     pub enabled: bool,
-    /// Far weight `1 + (w_max − 1)(d / d_max)^q` (w_max 3, q 1.5), `d` the distance in
-    /// pixels to the target mask, `d_max` its largest value in the image. Off: weight 1.
+    /// Far weight `1 + (w_max − 1)(r / r_max)^q` (w_max 3, q 1.5), `r` per `form`. Off:
+    /// weight 1.
     pub w_max: f32,
     pub q: f32,
+    /// `anisotropic` (default, the paper) or `distance` (the released code).
+    pub form: PwaForm,
 }
 
 impl Default for PwaConfig {
@@ -30,6 +50,7 @@ impl Default for PwaConfig {
             enabled: true,
             w_max: 3.0,
             q: 1.5,
+            form: PwaForm::Anisotropic,
         }
     }
 }
@@ -57,16 +78,58 @@ pub struct ViewTargets {
     pub other_mean: [f32; 3],
 }
 
-/// Far weights of PWA (all 1 when disabled).
-pub fn far_weights(distance: &[f32], cfg: &PwaConfig) -> Vec<f32> {
-    let d_max = distance.iter().cloned().fold(0.0f32, f32::max);
-    distance
+/// The position ratio `r(u)` of PWA per pixel: `d_min(u) / d_max(u)` (anisotropic) or
+/// `d_min(u)` (distance; normalised by its maximum in [`far_weights`]). `inside` is the mask,
+/// `distance` the distance to it (`d_min`), `width` the image's row length.
+pub fn position_ratio(inside: &[bool], distance: &[f32], width: usize, form: PwaForm) -> Vec<f32> {
+    match form {
+        PwaForm::Distance => distance.to_vec(),
+        PwaForm::Anisotropic => {
+            // The farthest mask pixel from u is, in each mask row, its leftmost or rightmost
+            // pixel (for a fixed row offset the distance grows with |dx|), so the row
+            // extremes are the only candidates: exact, and O(pixels × rows) — no crate does
+            // this farthest-point transform.
+            let height = inside.len() / width.max(1);
+            let extremes: Vec<(f32, f32)> = (0..height)
+                .flat_map(|y| {
+                    let row = &inside[y * width..(y + 1) * width];
+                    let first = row.iter().position(|&b| b);
+                    let last = row.iter().rposition(|&b| b);
+                    match (first, last) {
+                        (Some(a), Some(b)) => vec![(a as f32, y as f32), (b as f32, y as f32)],
+                        _ => Vec::new(),
+                    }
+                })
+                .collect();
+            (0..inside.len())
+                .map(|i| {
+                    let (x, y) = ((i % width) as f32, (i / width) as f32);
+                    let d_max = extremes
+                        .iter()
+                        .map(|&(ex, ey)| (ex - x).powi(2) + (ey - y).powi(2))
+                        .fold(0.0f32, f32::max)
+                        .sqrt();
+                    if d_max > 0.0 {
+                        distance[i] / d_max
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        }
+    }
+}
+
+/// Far weights of PWA from the position ratios (all 1 when disabled).
+pub fn far_weights(ratio: &[f32], cfg: &PwaConfig) -> Vec<f32> {
+    let r_max = ratio.iter().cloned().fold(0.0f32, f32::max);
+    ratio
         .iter()
-        .map(|&d| {
-            if !cfg.enabled || d_max <= 0.0 {
+        .map(|&r| {
+            if !cfg.enabled || r_max <= 0.0 {
                 1.0
             } else {
-                1.0 + (cfg.w_max - 1.0) * (d / d_max).powf(cfg.q)
+                1.0 + (cfg.w_max - 1.0) * (r / r_max).powf(cfg.q)
             }
         })
         .collect()
@@ -84,7 +147,7 @@ impl ViewTargets {
         let outside: Vec<bool> = inside.iter().map(|&b| !b).collect();
         let distance = distance_to(&inside, w, h);
         let to_background = distance_to(&outside, w, h);
-        let far_weight = far_weights(&distance, pwa);
+        let far_weight = far_weights(&position_ratio(&inside, &distance, w, pwa.form), pwa);
         let bce_weight = (0..w * h)
             .map(|i| {
                 let d_edge = if inside[i] {
