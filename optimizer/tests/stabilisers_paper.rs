@@ -7,8 +7,8 @@
 mod common;
 
 use optimizer::stabilisers::{
-    component_scores, interior_mask, ivp_floor, keep_components, position_ratio, IvpConfig,
-    IvpMode, PacConfig, PwaConfig, PwaForm, ViewTargets,
+    interior_mask, ivp_floor, position_ratio, screen_components, IvpConfig, IvpMode, PacConfig,
+    PwaConfig, PwaForm, ViewTargets,
 };
 use optimizer::{run_pac, DensityParams, DesignConfig, DesignField, GridGeometry};
 use scenes::Projection;
@@ -37,11 +37,10 @@ fn pac_keeps_what_only_it_covers_and_drops_floaters_and_hidden_parts() {
     let mask: Vec<f32> = (0..20).map(|p| (p < 12) as u8 as f32).collect();
     let t = view_targets(mask, 20, 1);
     let targets = [&t, &t];
-    // 0: the main part (0..8 in both views); 1: a small stroke only it covers (9..11), well
-    // aligned; 2: a floater outside both targets (14..18); 3: a part hidden behind the main
-    // one in both views (2..5); 4: a stroke with a fin: it alone covers 8..12 but shows
-    // 12..14 of background in view 0 (alignment 4/6 in that view, under tau = 0.8 below)
-    // and still pays for itself (4 target pixels against 2 background ones).
+    // 0: the main part (0..8 in both views); 1: a small stroke (9..11), well aligned; 2: a
+    // floater outside both targets (14..18); 3: a part hidden behind the main one in both
+    // views (2..5); 4: a stroke with a fin: it covers 8..12 and shows 12..14 of background in
+    // view 0 (alignment 4/6 there, under tau = 0.8 below).
     let comps: Vec<[Vec<f32>; 2]> = vec![
         [strip(0..8, 1.0), strip(0..8, 1.0)],
         [strip(9..11, 1.0), strip(9..11, 1.0)],
@@ -49,7 +48,11 @@ fn pac_keeps_what_only_it_covers_and_drops_floaters_and_hidden_parts() {
         [strip(2..5, 1.0), strip(2..5, 1.0)],
         [strip(8..14, 1.0), strip(8..12, 1.0)],
     ];
-    let s = component_scores(&comps, targets);
+    let cfg = PacConfig {
+        tau: 0.8,
+        ..Default::default()
+    };
+    let s = screen_components(&comps, targets, &cfg);
     assert!((s[1].alignment - 1.0).abs() < 1e-6, "{:?}", s[1]);
     assert!(
         s[2].alignment < 1e-6 && s[2].unique_gain < 1e-3,
@@ -62,31 +65,40 @@ fn pac_keeps_what_only_it_covers_and_drops_floaters_and_hidden_parts() {
         s[3]
     );
     assert!((s[4].alignment - 4.0 / 6.0).abs() < 1e-5, "{:?}", s[4]);
-    // Component 1 overlaps component 4 at pixels 9..11, so neither covers them alone.
-    assert!((s[4].unique_gain - 4.0).abs() < 1e-3, "{:?}", s[4]);
+    // Judged after the main part (coverage 16 > 8), the finned stroke adds 8 target pixels
+    // and 2 background ones: it pays for itself; the small stroke then adds nothing.
+    assert!((s[4].unique_gain - 8.0).abs() < 1e-3, "{:?}", s[4]);
     assert!((s[4].unique_cost - 2.0).abs() < 1e-3, "{:?}", s[4]);
-    let cfg = PacConfig {
-        tau: 0.8,
-        ..Default::default()
+    let keep = |s: &[optimizer::stabilisers::ComponentScore]| -> Vec<bool> {
+        s.iter().map(|c| c.keep).collect()
     };
-    let (keep, rescued) = keep_components(&s, &cfg);
-    // Component 1 covers nothing alone once 4 is there: it is redundant and goes.
-    assert_eq!(keep, [true, false, false, false, true], "{s:?}");
-    assert_eq!(rescued, [false, false, false, false, true]);
-    // Without the finned stroke, the small stroke is the only cover of 9..11 and stays.
-    let s = component_scores(&comps[..4], targets);
+    assert_eq!(keep(&s), [true, false, false, false, true], "{s:?}");
+    // The paper's rule as written drops the finned stroke; the small stroke, judged after
+    // it against the kept main part only, is now the only cover of 9..11 and stays.
+    let strict = PacConfig {
+        keep_paying: false,
+        ..cfg.clone()
+    };
+    let s = screen_components(&comps, targets, &strict);
+    assert_eq!(keep(&s), [true, true, false, false, false], "{s:?}");
     assert!((s[1].unique_gain - 4.0).abs() < 1e-3, "{:?}", s[1]);
-    let (keep, _) = keep_components(&s, &cfg);
-    assert_eq!(keep, [true, true, false, false]);
-    // A floater that one view accepts and the other rejects: alignment 0, no unique gain
-    // worth its cost there, so it goes.
+    // Two identical aligned parts: one stays (neither is dropped for the other's sake).
+    let twins = vec![
+        [strip(0..8, 1.0), strip(0..8, 1.0)],
+        [strip(0..8, 1.0), strip(0..8, 1.0)],
+        [strip(9..11, 1.0), strip(9..11, 1.0)],
+    ];
+    let s = screen_components(&twins, targets, &cfg);
+    assert_eq!(keep(&s), [true, false, true], "{s:?}");
+    // A floater that one view accepts and the other rejects: alignment 0, and the 2 target
+    // pixels it adds do not pay for the 4 background ones, so it goes.
     let comps = vec![
         [strip(0..8, 1.0), strip(0..8, 1.0)],
         [strip(8..10, 1.0), strip(14..18, 1.0)],
     ];
-    let s = component_scores(&comps, targets);
+    let s = screen_components(&comps, targets, &cfg);
     assert!(s[1].alignment < 1e-6);
-    assert_eq!(keep_components(&s, &cfg).0, [true, false]);
+    assert_eq!(keep(&s), [true, false]);
 }
 
 /// Two separate cubes: a large one and a small one apart from it.

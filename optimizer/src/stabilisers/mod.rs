@@ -9,8 +9,7 @@ mod scd;
 
 pub use ivp::{interior_mask, ivp_floor, ivp_loss, IvpConfig, IvpMode};
 pub use pac::{
-    component_scores, drop_small_solids, keep_components, pac, ComponentScore, PacConfig,
-    PacReport, PacScoring,
+    drop_small_solids, pac, screen_components, ComponentScore, PacConfig, PacReport, PacScoring,
 };
 pub use pwa::{far_weights, position_ratio, PwaConfig, PwaForm, ViewTargets};
 pub use scd::{ScdConfig, ScdMode, Stage, StagePlan};

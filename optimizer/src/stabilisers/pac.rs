@@ -4,12 +4,13 @@
 //! `s_k = min over views of (rendered alpha inside the target / rendered alpha)`: the share
 //! of what it shows that the pictures ask for, 1 for a part inside both silhouettes, 0 for a
 //! floater outside either one. Components with `s_k < tau` are removed — unless removing
-//! them would cost more picture than it cleans: a component is also kept when the target
-//! pixels only it covers outweigh the background pixels only it adds (its unique gain exceeds
-//! its unique cost, both summed over the two views). A component that covers no target
-//! pixel that the others leave uncovered (`unique gain < min_gain` pixels: hidden or
-//! redundant) is removed in any case, and the component with the largest net gain always
-//! stays. Finally voxels with fewer than `min_neighbours` occupied 26-neighbours are dropped.
+//! them would cost more picture than it cleans (`keep_paying`, on by default; off is the
+//! paper's rule as written): a component is also kept when the target pixels it adds to the
+//! components kept before it outweigh the background pixels it adds (both summed over the
+//! two views). Components are judged in decreasing order of the target area they cover (the
+//! main body first); one that adds fewer than `min_gain` target pixels to the kept ones
+//! (hidden or redundant) is removed in any case. Finally voxels with fewer than
+//! `min_neighbours` occupied 26-neighbours are dropped.
 //!
 //! Before session 6 the score was `IoU − Out − 0.3·Fill + 0.05·ln(size/largest)` over
 //! 26-connected components with the best four kept: a correct stroke of a many-stroke glyph
@@ -40,11 +41,19 @@ pub struct PacConfig {
     pub t2_factor: f32,
     /// … connected through faces (true, the paper) or also through edges and corners.
     pub face_connected: bool,
-    /// Components under this share of the grid's voxels are dropped unscored (0.001).
+    /// Components under this share of the grid's voxels are dropped unscored (0: every
+    /// component is scored, as the paper; the released code drops those under 0.001, which
+    /// with face connectivity removes the small face-separated pieces of a correct surface).
     pub min_size: f32,
+    /// The final clean-up at the iso level removes separate solid pieces under this share of
+    /// the grid (0.001; see [`drop_small_solids`]).
+    pub final_min_size: f32,
     /// Alignment threshold: components scoring below it are removed unless they pay for
     /// themselves (0.5).
     pub tau: f32,
+    /// Also keep a component under `tau` whose unique gain exceeds its unique cost (true);
+    /// false is the paper's rule as written, every component under `tau` removed.
+    pub keep_paying: bool,
     /// A component whose unique coverage of the targets is under this many pixels (at the
     /// scoring resolution, both views together) is removed (1).
     pub min_gain: f32,
@@ -67,8 +76,10 @@ impl Default for PacConfig {
             min_threshold: 0.15,
             t2_factor: 0.3,
             face_connected: true,
-            min_size: 0.001,
+            min_size: 0.0,
+            final_min_size: 0.001,
             tau: 0.5,
+            keep_paying: true,
             min_gain: 1.0,
             min_neighbours: 4,
             final_threshold: 0.4,
@@ -85,6 +96,7 @@ impl PacConfig {
             ("pac.min_threshold", self.min_threshold),
             ("pac.t2_factor", self.t2_factor),
             ("pac.min_size", self.min_size),
+            ("pac.final_min_size", self.final_min_size),
             ("pac.tau", self.tau),
             ("pac.min_gain", self.min_gain),
             ("pac.final_threshold", self.final_threshold),
@@ -130,81 +142,89 @@ pub struct PacReport {
     pub isolated_voxels: usize,
 }
 
-/// What one component shows, rendered alone, against the targets and the other components.
+/// What one component shows, rendered alone, against the targets and the components kept
+/// before it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ComponentScore {
     /// `min over views of Σ alpha·mask / Σ alpha` (1 for a view it does not show in).
     pub alignment: f32,
-    /// Target pixels only this component covers, `Σ mask·alpha·(1 − others)`, both views.
+    /// `Σ alpha·mask` over both views: how much of the pictures it covers, alone; components
+    /// are judged in decreasing order of it.
+    pub coverage: f32,
+    /// Target pixels it covers that the components kept before it leave uncovered,
+    /// `Σ mask·alpha·T_kept` (both views, `T_kept` their transmittance).
     pub unique_gain: f32,
-    /// Background pixels only this component adds, `Σ (1 − mask)·alpha·(1 − others)`.
+    /// Background pixels it adds beyond them, `Σ (1 − mask)·alpha·T_kept`.
     pub unique_cost: f32,
+    pub keep: bool,
 }
 
-/// Scores every component from its renders: `alphas[k][v]` is component k's alpha in view v.
-pub fn component_scores(
+/// Screens the components from their renders (`alphas[k][v]`: component k's alpha in view
+/// v): in decreasing order of coverage (the main body first), a component stays when it is
+/// aligned (`alignment ≥ tau`) or, with `keep_paying`, pays for itself
+/// (`unique_gain > unique_cost`), and adds at least `min_gain` target pixels to what the
+/// components kept before it cover; the first always stays. Judging against the kept ones
+/// only (not all others) keeps one of two overlapping parts rather than dropping both as
+/// redundant.
+pub fn screen_components(
     alphas: &[[Vec<f32>; 2]],
     targets: [&ViewTargets; 2],
+    cfg: &PacConfig,
 ) -> Vec<ComponentScore> {
     let mut out: Vec<ComponentScore> = alphas
         .iter()
-        .map(|_| ComponentScore {
-            alignment: 1.0,
-            unique_gain: 0.0,
-            unique_cost: 0.0,
+        .map(|a| {
+            let mut s = ComponentScore {
+                alignment: 1.0,
+                coverage: 0.0,
+                unique_gain: 0.0,
+                unique_cost: 0.0,
+                keep: false,
+            };
+            for v in 0..2 {
+                let (mut inside, mut total) = (0.0f64, 0.0f64);
+                for (&x, &m) in a[v].iter().zip(&targets[v].mask) {
+                    inside += (x * m) as f64;
+                    total += x as f64;
+                }
+                if total > 0.0 {
+                    s.alignment = s.alignment.min((inside / total) as f32);
+                }
+                s.coverage += inside as f32;
+            }
+            s
         })
         .collect();
-    // Clamp so that ln(1 − a) stays finite; a pixel a component saturates is "covered by
-    // the others" for every other component to within 1e-6.
-    let clear = |a: f32| (1.0 - a as f64).max(1e-6);
-    for v in 0..2 {
-        let mask = &targets[v].mask;
-        // Σ_k ln(1 − a_k): the transmittance of all components together, per pixel.
-        let mut log_clear = vec![0.0f64; mask.len()];
-        for a in alphas {
-            for (l, &x) in log_clear.iter_mut().zip(&a[v]) {
-                *l += clear(x).ln();
+    let mut order: Vec<usize> = (0..alphas.len()).collect();
+    order.sort_by(|&a, &b| out[b].coverage.total_cmp(&out[a].coverage).then(a.cmp(&b)));
+    // Transmittance of the kept components, per view and pixel.
+    let mut clear: [Vec<f32>; 2] = [
+        vec![1.0; targets[0].mask.len()],
+        vec![1.0; targets[1].mask.len()],
+    ];
+    for (rank, &k) in order.iter().enumerate() {
+        let (mut gain, mut cost) = (0.0f64, 0.0f64);
+        for v in 0..2 {
+            for ((&x, &m), &t) in alphas[k][v].iter().zip(&targets[v].mask).zip(&clear[v]) {
+                gain += (m * x * t) as f64;
+                cost += ((1.0 - m) * x * t) as f64;
             }
         }
-        for (k, a) in alphas.iter().enumerate() {
-            let (mut inside, mut total, mut gain, mut cost) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-            for (p, &x) in a[v].iter().enumerate() {
-                let (x, m) = (x as f64, mask[p] as f64);
-                inside += x * m;
-                total += x;
-                // Transmittance of the others: all components' divided by this one's.
-                let others_clear = (log_clear[p] - clear(x as f32).ln()).exp();
-                gain += m * x * others_clear;
-                cost += (1.0 - m) * x * others_clear;
+        let s = &mut out[k];
+        s.unique_gain = gain as f32;
+        s.unique_cost = cost as f32;
+        let aligned = s.alignment >= cfg.tau;
+        let pays = cfg.keep_paying && s.unique_gain > s.unique_cost;
+        s.keep = rank == 0 || ((aligned || pays) && s.unique_gain >= cfg.min_gain);
+        if s.keep {
+            for v in 0..2 {
+                for (t, &x) in clear[v].iter_mut().zip(&alphas[k][v]) {
+                    *t *= 1.0 - x;
+                }
             }
-            let s = &mut out[k];
-            if total > 0.0 {
-                s.alignment = s.alignment.min((inside / total) as f32);
-            }
-            s.unique_gain += gain as f32;
-            s.unique_cost += cost as f32;
         }
     }
     out
-}
-
-/// Which components stay: aligned (`alignment ≥ tau`) or paying for themselves
-/// (`unique_gain > unique_cost`), and covering something (`unique_gain ≥ min_gain`); the one
-/// with the largest net gain always. Returns (keep, kept for coverage only).
-pub fn keep_components(scores: &[ComponentScore], cfg: &PacConfig) -> (Vec<bool>, Vec<bool>) {
-    let best = (0..scores.len()).max_by(|&a, &b| {
-        let net = |k: usize| scores[k].unique_gain - scores[k].unique_cost;
-        net(a).total_cmp(&net(b)).then(b.cmp(&a))
-    });
-    let mut keep = vec![false; scores.len()];
-    let mut rescued = vec![false; scores.len()];
-    for (k, s) in scores.iter().enumerate() {
-        let aligned = s.alignment >= cfg.tau;
-        let pays = s.unique_gain > s.unique_cost;
-        keep[k] = Some(k) == best || ((aligned || pays) && s.unique_gain >= cfg.min_gain);
-        rescued[k] = keep[k] && !aligned && Some(k) != best;
-    }
-    (keep, rescued)
 }
 
 /// Runs PAC on the voxels where `value > threshold`, rendering with `density`; writes
@@ -261,8 +281,11 @@ pub fn pac(
         renders.push([alpha(&scoring.views[0]), alpha(&scoring.views[1])]);
         scored_labels.push(k);
     }
-    let scores = component_scores(&renders, scoring.targets);
-    let (keep_scored, rescued) = keep_components(&scores, cfg);
+    let scores = screen_components(&renders, scoring.targets, cfg);
+    let rescued = scores
+        .iter()
+        .filter(|s| s.keep && s.alignment < cfg.tau)
+        .count();
     let mut keep = vec![false; sizes.len()];
     if scored_labels.is_empty() && sizes.len() > 1 {
         // Every component is below the size limit: keep the largest rather than nothing.
@@ -270,7 +293,7 @@ pub fn pac(
         keep[best.unwrap()] = true;
     }
     for (j, &k) in scored_labels.iter().enumerate() {
-        keep[k] = keep_scored[j];
+        keep[k] = scores[j].keep;
     }
     let mut removed = 0;
     for i in 0..geom.len() {
@@ -297,14 +320,14 @@ pub fn pac(
         too_small,
         kept: keep.iter().filter(|&&k| k).count(),
         scores: sorted,
-        kept_for_coverage: rescued.iter().filter(|&&r| r).count(),
+        kept_for_coverage: rescued,
         removed_voxels: removed,
         isolated_voxels: isolated,
     }
 }
 
 /// Final clean-up at the iso level: removes solid (`value > iso`) 6-connected components
-/// smaller than `min_size` of the grid that the final PAC's coarser threshold joined to a
+/// smaller than `final_min_size` of the grid that the final PAC's coarser threshold joined to a
 /// kept one. Returns the number of voxels removed.
 pub fn drop_small_solids(
     field: &mut DesignField,
@@ -315,7 +338,7 @@ pub fn drop_small_solids(
     let geom = field.geom;
     let member: Vec<bool> = value.iter().map(|&v| v > iso).collect();
     let (labels, sizes) = label_components_with(&geom, &member, false);
-    let min_size = ((cfg.min_size * geom.len() as f32).ceil() as usize).max(1);
+    let min_size = ((cfg.final_min_size * geom.len() as f32).ceil() as usize).max(1);
     let largest = (1..sizes.len()).max_by_key(|&k| (sizes[k], std::cmp::Reverse(k)));
     let mut removed = 0;
     for i in 0..geom.len() {
