@@ -238,8 +238,10 @@ fn ivp_floor_raises_internal_voxels_to_the_floor_and_nothing_else() {
     let before = field.logits.clone();
     let (mut occ, mut dens) = (Vec::new(), Vec::new());
     field.evaluate(p, &mut occ, &mut dens);
-    let cfg = IvpConfig::default();
-    assert_eq!(cfg.mode, IvpMode::Floor);
+    let cfg = IvpConfig {
+        mode: IvpMode::Floor,
+        ..Default::default()
+    };
     let mut interior = Vec::new();
     interior_mask(&geom, &occ, &cfg, &mut interior);
     let raised = ivp_floor(&mut field.logits, &interior, p, &cfg);

@@ -3,13 +3,17 @@
 //! are held at the density floor `floor` (the paper's ρ_min), so the carving losses (which
 //! see the interior only through saturated rays) and the sparsity term cannot hollow the
 //! object out. Two forms (`mode`):
-//! - `floor` (default, the paper): after every density step the logits of internal voxels
-//!   are raised to the value whose occupancy is `floor` at the current mapping — a hard
-//!   floor, the projection `ρ(x) ← max(ρ(x), ρ_min)`.
-//! - `loss` (the released code): the soft penalty `weight · mean_internal(relu(floor − o)²)`.
-//!   Internal voxels already have `o > occupied` = 0.4, so with floor 0.6 the penalty is at
-//!   most `0.1 · 0.04` and its gradient per voxel `0.04 / count`: too weak to hold anything
-//!   against the sparsity term (docs/stabilisers.md).
+//! - `floor` (the paper): after every density step the logits of internal voxels are raised
+//!   to the value whose occupancy is `floor` at the current mapping — a hard floor, the
+//!   projection `ρ(x) ← max(ρ(x), ρ_min)`.
+//! - `loss` (default, the released code): the soft penalty
+//!   `weight · mean_internal(relu(floor − o)²)`. Internal voxels already have
+//!   `o > occupied` = 0.4, so with floor 0.6 the penalty is at most `0.1 · 0.04`.
+//!
+//! Neither changes the path-traced scores of the paper setup at 64³ (the deep interior ends
+//! at occupancy 1.0 with or without IVP); the hard floor cost the default scene's Latin pair
+//! 0.008 nominal SS (it slows the carving of the first layers under the surface), so `loss`
+//! is the default and `floor` the paper's form by config (docs/stabilisers.md).
 //!
 //! "Occupied" is taken after filling enclosed cavities (empty voxels the grid's border cannot
 //! reach through empty voxels): otherwise a cavity that has begun to open un-marks the voxels
@@ -28,9 +32,9 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "kebab-case")]
 pub enum IvpMode {
     /// A hard floor on the occupancy of internal voxels after every density step (the paper).
-    #[default]
     Floor,
-    /// The soft penalty `weight · mean(relu(floor − o)²)` (the released code).
+    /// The soft penalty `weight · mean(relu(floor − o)²)` (the released code; default).
+    #[default]
     Loss,
 }
 
@@ -39,7 +43,7 @@ pub enum IvpMode {
 #[serde(default, deny_unknown_fields)]
 pub struct IvpConfig {
     pub enabled: bool,
-    /// `floor` (default, the paper's hard floor) or `loss` (the released code's penalty).
+    /// `loss` (default, the released code's penalty) or `floor` (the paper's hard floor).
     pub mode: IvpMode,
     /// A voxel is occupied when its occupancy `sigmoid(t1·logit − b)` exceeds this (0.4).
     pub occupied: f32,
@@ -57,7 +61,7 @@ impl Default for IvpConfig {
     fn default() -> Self {
         IvpConfig {
             enabled: true,
-            mode: IvpMode::Floor,
+            mode: IvpMode::Loss,
             occupied: 0.4,
             kernel: 5,
             floor: 0.6,

@@ -41,9 +41,9 @@ pub struct PacConfig {
     pub t2_factor: f32,
     /// … connected through faces (true, the paper) or also through edges and corners.
     pub face_connected: bool,
-    /// Components under this share of the grid's voxels are dropped unscored (0: every
-    /// component is scored, as the paper; the released code drops those under 0.001, which
-    /// with face connectivity removes the small face-separated pieces of a correct surface).
+    /// Components under this share of the grid's voxels are dropped unscored (0.001, the
+    /// released code; the paper names no limit: 0 scores every component, which measured no
+    /// better, docs/stabilisers.md).
     pub min_size: f32,
     /// The final clean-up at the iso level removes separate solid pieces under this share of
     /// the grid (0.001; see [`drop_small_solids`]).
@@ -76,7 +76,7 @@ impl Default for PacConfig {
             min_threshold: 0.15,
             t2_factor: 0.3,
             face_connected: true,
-            min_size: 0.0,
+            min_size: 0.001,
             final_min_size: 0.001,
             tau: 0.5,
             keep_paying: true,
