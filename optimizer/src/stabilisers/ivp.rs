@@ -10,10 +10,10 @@
 //!   `weight · mean_internal(relu(floor − o)²)`. Internal voxels already have
 //!   `o > occupied` = 0.4, so with floor 0.6 the penalty is at most `0.1 · 0.04`.
 //!
-//! Neither changes the path-traced scores of the paper setup at 64³ (the deep interior ends
-//! at occupancy 1.0 with or without IVP); the hard floor cost the default scene's Latin pair
-//! 0.008 nominal SS (it slows the carving of the first layers under the surface), so `loss`
-//! is the default and `floor` the paper's form by config (docs/stabilisers.md).
+//! Measured at 64³ (docs/stabilisers.md): the hard floor raised the paper setup's CJK pair
+//! 0.792 → 0.820 path-traced SS and left its other pairs alone, but cost every pair of the
+//! default scene 0.002–0.008 nominal SS (it slows the carving of the layers under the
+//! surface), so `loss` is the default and `floor` the paper's form by config.
 //!
 //! "Occupied" is taken after filling enclosed cavities (empty voxels the grid's border cannot
 //! reach through empty voxels): otherwise a cavity that has begun to open un-marks the voxels
