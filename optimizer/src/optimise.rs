@@ -589,6 +589,7 @@ fn density_step(
         Some(&ws.frozen),
         (-LOGIT_BOUND, LOGIT_BOUND),
     );
+    crate::stabilisers::ivp_floor(&mut state.field.logits, interior, p, &cfg.ivp);
     phases::lap(Phase::DensityAdam, t0);
 }
 

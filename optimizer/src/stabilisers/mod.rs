@@ -7,7 +7,9 @@ mod pac;
 mod pwa;
 mod scd;
 
-pub use ivp::{interior_mask, ivp_loss, IvpConfig};
-pub use pac::{component_score, drop_small_solids, pac, PacConfig, PacReport, PacScoring};
-pub use pwa::{far_weights, PwaConfig, ViewTargets};
+pub use ivp::{interior_mask, ivp_floor, ivp_loss, IvpConfig, IvpMode};
+pub use pac::{
+    drop_small_solids, pac, screen_components, ComponentScore, PacConfig, PacReport, PacScoring,
+};
+pub use pwa::{far_weights, position_ratio, PwaConfig, PwaForm, ViewTargets};
 pub use scd::{ScdConfig, ScdMode, Stage, StagePlan};
