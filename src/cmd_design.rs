@@ -61,8 +61,9 @@ pub struct DesignArgs {
     /// TOML file with any parameter of any stage (see design.json's `config`).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Accept a design of several separate parts (multi-part art); by default more than one
-    /// part is a printability failure (no print file, exit 1).
+    /// Accept a design of several separate parts (multi-part art) and keep every part the
+    /// optimizer kept; by default the mesh keeps the largest part only (`[mesh] single_part`),
+    /// and a print of more than one part is a printability failure (no print file, exit 1).
     #[arg(long)]
     pub allow_parts: bool,
     /// Accept a design that tips over (it will need a base); by default a failure.
@@ -128,6 +129,8 @@ pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
         });
     }
     cfg.mesh.rest_on_table |= args.rest_on_table;
+    // Parts allowed: the mesh keeps every part PAC kept (else only the largest).
+    cfg.mesh.single_part &= !args.allow_parts;
     cfg.pac.enabled &= !args.no_pac;
     cfg.pwa.enabled &= !args.no_pwa;
     cfg.ivp.enabled &= !args.no_ivp;

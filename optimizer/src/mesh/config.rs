@@ -47,6 +47,11 @@ pub struct MeshConfig {
     pub range_elevations: usize,
     pub range_azimuths: usize,
     pub range_min_iou: f32,
+    /// Print one part (true): before extraction only the largest face-connected part of the
+    /// voxels above `iso` is kept, since a floating part cannot be printed in place. PAC keeps
+    /// every part that is aligned with the targets, so a glyph of separate strokes can end in
+    /// several; `mia design --allow-parts` turns this off and keeps them (multi-part art).
+    pub single_part: bool,
     /// Rest the design on the scene's table: the design's lowest part is extended straight
     /// down to the table as a plinth and the mesh's bottom moved onto the table top
     /// (`mesh/rest.rs`). Default false: where no view hides it, the plinth is seen (the demo
@@ -87,6 +92,7 @@ impl Default for MeshConfig {
             range_elevations: 5,
             range_azimuths: 5,
             range_min_iou: 0.9,
+            single_part: true,
             rest_on_table: false,
             rest_band_mm: 2.0,
             rest_band_max_mm: 12.0,

@@ -53,6 +53,8 @@ pub struct FittedMesh {
     pub filled_cavity_voxels: usize,
     /// Voxels above the chosen level dropped because they do not touch the design's parts.
     pub dropped_voxels: usize,
+    /// Parts dropped for `[mesh] single_part`, and their voxels above `mesh.iso`.
+    pub dropped_parts: (usize, usize),
     pub trials: Vec<IsoTrial>,
 }
 
@@ -78,6 +80,26 @@ pub fn keep_grown_parts(geom: &GridGeometry, occupancy: &mut [f32], high: f32, l
         }
     }
     dropped
+}
+
+/// Empties every face-connected part of the voxels above `level` but the largest; returns
+/// the parts dropped and their voxels. The extraction's hysteresis ([`keep_grown_parts`])
+/// then grows only the kept part at lower levels.
+pub fn keep_largest_part(geom: &GridGeometry, occupancy: &mut [f32], level: f32) -> (usize, usize) {
+    let above: Vec<bool> = occupancy.iter().map(|&o| o > level).collect();
+    let (labels, sizes) = label_components_with(geom, &above, false);
+    if sizes.len() <= 2 {
+        return (0, 0);
+    }
+    let largest = (1..sizes.len()).max_by_key(|&l| sizes[l]).unwrap_or(1) as u32;
+    let mut dropped_voxels = 0;
+    for (i, &l) in labels.iter().enumerate() {
+        if l > 0 && l != largest {
+            occupancy[i] = 0.0;
+            dropped_voxels += 1;
+        }
+    }
+    (sizes.len() - 2, dropped_voxels)
 }
 
 /// Surface of `occupancy` at `iso` (hysteresis towards `cfg.iso`, cavities filled), smoothed.
@@ -130,6 +152,10 @@ pub fn fit_mesh(
     targets: [&Target; 2],
 ) -> FittedMesh {
     let mut trials = Vec::new();
+    let mut dropped_parts = (0, 0);
+    if cfg.single_part {
+        dropped_parts = keep_largest_part(geom, occupancy, cfg.iso);
+    }
     let mut best: Option<(f32, FittedMesh, Vec<f32>)> = None;
     for iso in iso_levels(cfg) {
         let mut occ = occupancy.clone();
@@ -146,6 +172,7 @@ pub fn fit_mesh(
                 iso,
                 filled_cavity_voxels,
                 dropped_voxels,
+                dropped_parts,
                 trials: Vec::new(),
             };
             best = Some((score, fitted, occ));
@@ -157,10 +184,55 @@ pub fn fit_mesh(
             iso: cfg.iso,
             filled_cavity_voxels: 0,
             dropped_voxels: 0,
+            dropped_parts,
             trials,
         };
     };
     *occupancy = occ;
     fitted.trials = trials;
     fitted
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn geom(n: usize) -> GridGeometry {
+        let scene = Scene::parse(
+            include_str!("../../../scenes/desk_mirror.toml"),
+            Path::new("desk_mirror.toml"),
+        )
+        .unwrap();
+        GridGeometry::new(&scene, n)
+    }
+
+    #[test]
+    fn only_the_largest_face_connected_part_is_kept() {
+        let g = geom(8);
+        let mut occ = vec![0.0f32; g.len()];
+        let set = |occ: &mut Vec<f32>, x: usize, y: usize, z: usize, v: f32| {
+            occ[(z * g.n + y) * g.n + x] = v;
+        };
+        // A 2×2×2 body, a one-voxel part touching it only along an edge (a separate part at
+        // face connectivity) and a faint voxel below the level beside the small part.
+        for (x, y, z) in [(1, 1, 1), (2, 1, 1), (1, 2, 1), (2, 2, 1)] {
+            set(&mut occ, x, y, z, 0.9);
+            set(&mut occ, x, y, z + 1, 0.9);
+        }
+        set(&mut occ, 3, 3, 1, 0.8);
+        set(&mut occ, 4, 3, 1, 0.3);
+        let before = occ.clone();
+        assert_eq!(keep_largest_part(&g, &mut occ, 0.5), (1, 1));
+        assert_eq!(occ[(g.n + 3) * g.n + 3], 0.0, "the small part is emptied");
+        let changed = occ.iter().zip(&before).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            changed, 1,
+            "the body and voxels below the level are left alone"
+        );
+        // Hysteresis then grows nothing from the faint voxel: it touches no kept part.
+        assert_eq!(keep_grown_parts(&g, &mut occ, 0.5, 0.2), 1);
+        // One part: nothing to do.
+        assert_eq!(keep_largest_part(&g, &mut occ, 0.5), (0, 0));
+    }
 }

@@ -36,6 +36,8 @@ pub struct PrintedMesh {
     pub iso_trials: Vec<IsoTrial>,
     /// Voxels above the extraction level emptied because they touch no part of the design.
     pub dropped_voxels: usize,
+    /// Parts dropped for `[mesh] single_part`, and their voxels.
+    pub dropped_parts: (usize, usize),
     /// Where the vertex colours came from, when they came from the pictures.
     pub view_colours: Option<ViewColourReport>,
     /// How the design was rested on the table (`mesh.rest_on_table`), or why it was not.
@@ -112,6 +114,12 @@ pub fn printed_mesh(
         against.targets,
     );
     let mut mesh = fitted.mesh;
+    if fitted.dropped_parts.0 > 0 {
+        warnings.push(format!(
+            "kept the largest part and dropped {} separate part(s) of {} voxels, so the print is one piece (`--allow-parts` keeps them)",
+            fitted.dropped_parts.0, fitted.dropped_parts.1
+        ));
+    }
     if mesh.triangles.is_empty() {
         return Err(DesignError::Mesh(format!(
             "the design is empty: no voxel's occupancy exceeds the iso level {} after {} iterations",
@@ -191,6 +199,7 @@ pub fn printed_mesh(
         iso: fitted.iso,
         iso_trials: fitted.trials,
         dropped_voxels: fitted.dropped_voxels,
+        dropped_parts: fitted.dropped_parts,
         view_colours,
         rest,
         rest_skipped,
