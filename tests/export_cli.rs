@@ -304,7 +304,7 @@ fn two_discs(path: &Path) {
 }
 
 #[test]
-fn a_design_of_several_parts_is_not_printable_unless_allowed() {
+fn a_design_of_several_parts_prints_its_largest_part_unless_parts_are_allowed() {
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a.png");
     two_discs(&a);
@@ -322,37 +322,50 @@ fn a_design_of_several_parts_is_not_printable_unless_allowed() {
             .output()
             .unwrap()
     };
-    let dir = tmp.path().join("parts");
-    let o = design(&dir, &[]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    // By default the mesh keeps the largest part ([mesh] single_part) and says so.
+    let one = tmp.path().join("one");
+    let o = design(&one, &[]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    ok(o, "mia design");
     assert!(
-        err.contains("not printable")
-            && err.contains("separate parts")
-            && err.contains("--allow-parts"),
+        err.contains("dropped 1 separate part") && err.contains("--allow-parts"),
         "{err}"
     );
-    // The design is kept, with the verdict, and no print file.
-    let j = json(&dir.join("design.json"));
-    assert_eq!(j["print"]["printable"], false, "{}", j["print"]);
-    assert!(j["print"]["failures"][0]
-        .as_str()
-        .unwrap()
-        .contains("separate parts"));
-    assert!(dir.join("design.ply").is_file());
-    assert!(!dir.join("print/design.3mf").exists());
-    // Allowed, the same design prints.
+    let j = json(&one.join("design.json"));
+    assert_eq!(j["mesh"]["parts_dropped"], 1, "{}", j["mesh"]);
+    assert_eq!(j["mesh"]["components"], 1);
+    assert_eq!(j["print"]["printable"], true, "{}", j["print"]);
+    assert!(one.join("print/design.3mf").is_file());
+    // Allowed, both parts stay and print.
+    let dir = tmp.path().join("parts");
     let o = design(&dir, &["--allow-parts"]);
     ok(o, "mia design --allow-parts");
     assert!(dir.join("print/design.3mf").is_file());
     let j = json(&dir.join("design.json"));
     assert_eq!(j["print"]["printable"], true);
+    assert_eq!(j["mesh"]["parts_dropped"], 0);
     assert!(
         j["print"]["exports"]["print/design.3mf"]["stand"]["parts"]
             .as_u64()
             .unwrap()
             > 1
     );
+    // The export's own check still refuses several parts unless they are allowed.
+    let o = mia()
+        .current_dir(root())
+        .args(["--quiet", "export"])
+        .arg(&dir)
+        .arg("--out")
+        .arg(tmp.path().join("again.3mf"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("separate parts") && err.contains("--allow-parts"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("again.3mf").exists());
 }
 
 #[test]

@@ -175,7 +175,8 @@ fn run_job(suite: &Suite, scene: &Scene, job: &Job, out_dir: &Path, progress: bo
     };
     let started = Instant::now();
     let result = (|| -> Result<()> {
-        let config = design_config_for(&job.config, suite.grid, suite.iters, suite.seed)?;
+        let mut config = design_config_for(&job.config, suite.grid, suite.iters, suite.seed)?;
+        config.mesh.single_part = !suite.allow_parts;
         record.method = config.method.name().to_string();
         // The visual hull optimises nothing: 0 iterations in the record and the tables.
         record.iters = if config.method == Method::Hull {

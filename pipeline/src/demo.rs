@@ -109,6 +109,7 @@ pub fn run_demo(out_dir: &Path, config: &DemoConfig, progress: bool) -> Result<D
         seed: config.seed,
         configs: vec!["Full".into()],
         hero: true,
+        allow_parts: false,
         pairs: vec![PairSpec {
             id: "sun-star".into(),
             category: "shape".into(),

@@ -91,6 +91,10 @@ pub struct Suite {
     /// Render the hero view too (for galleries).
     #[serde(default = "default_true")]
     pub hero: bool,
+    /// Keep every part of a design (`mia design --allow-parts`) instead of the largest one
+    /// (false). The paper scores designs, not one-piece prints: its suites set it.
+    #[serde(default)]
+    pub allow_parts: bool,
     #[serde(default)]
     pub pairs: Vec<PairSpec>,
     #[serde(default)]
