@@ -81,6 +81,9 @@ pub struct RegressionConfig {
     /// Relative tolerance of the design time (0.25 = 25% slower). Wall time depends on the
     /// machine's load, so it gets a wide margin. Default 0.25.
     pub time_rel: f64,
+    /// Smallest design-time change that counts, seconds: a second-long design's time moves
+    /// by its own size with the load (0.23 → 0.53 s seen between two runs). Default 5.
+    pub time_abs_s: f64,
 }
 
 impl Default for RegressionConfig {
@@ -91,6 +94,7 @@ impl Default for RegressionConfig {
             nl: 0.01,
             sl: 0.005,
             time_rel: 0.25,
+            time_abs_s: 5.0,
         }
     }
 }
@@ -154,6 +158,7 @@ impl ReportConfig {
             ("regression.nl", r.nl),
             ("regression.sl", r.sl),
             ("regression.time_rel", r.time_rel),
+            ("regression.time_abs_s", r.time_abs_s),
         ] {
             if v.is_nan() || v < 0.0 {
                 return bad(format!("{name} = {v} must be >= 0"));

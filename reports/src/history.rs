@@ -14,7 +14,8 @@
 //!
 //! that is, the 95% interval of the difference of the two means (independent runs, normal
 //! approximation) lies entirely on the bad side, and the move is larger than the metric's
-//! tolerance (`RegressionConfig`; for time the tolerance is relative to `μ₀`). The tolerance
+//! tolerance (`RegressionConfig`; for time the tolerance is relative to `μ₀`, and at least
+//! `time_abs_s` seconds). The tolerance
 //! keeps deterministic one-pair runs (interval 0) from flagging rounding-level changes.
 //!
 //! A metric whose definition changed (SL since it is measured at a fixed physical scale,
@@ -195,7 +196,7 @@ impl Metric {
             Metric::Cs => cfg.cs,
             Metric::Nl => cfg.nl,
             Metric::Sl => cfg.sl,
-            Metric::Time => cfg.time_rel * baseline_mean.abs(),
+            Metric::Time => (cfg.time_rel * baseline_mean.abs()).max(cfg.time_abs_s),
         }
     }
 }
@@ -420,6 +421,27 @@ mod tests {
         // SS down by 0.02 < sqrt(2)·0.02; NL better; time 20% slower < 25%.
         let now = entry("d2", 0.88, 0.03, 72.0);
         assert!(detect_regressions_with(&past, &now, &cfg).is_empty());
+    }
+
+    #[test]
+    fn a_second_long_design_time_is_judged_in_seconds_not_shares() {
+        let cfg = RegressionConfig::default();
+        let with_time = |date: &str, t: f64, h: f64| {
+            let mut e = entry(date, 0.9, 0.05, t);
+            e.configs.get_mut("Full").unwrap().time_s = mc(t, h);
+            e
+        };
+        // 0.23 → 0.53 s (the load of a shared machine): 130% slower, 0.3 s, not flagged.
+        let past = vec![with_time("d1", 0.234, 0.098)];
+        let now = with_time("d2", 0.526, 0.208);
+        assert!(detect_regressions_with(&past, &now, &cfg).is_empty());
+        // 20 → 40 s is flagged: beyond both 25% and 5 s.
+        let past = vec![with_time("d1", 20.0, 0.5)];
+        let now = with_time("d2", 40.0, 0.5);
+        let r = detect_regressions_with(&past, &now, &cfg);
+        assert_eq!(r.len(), 1, "{r:?}");
+        assert_eq!(r[0].metric, Metric::Time);
+        assert!((r[0].threshold - 5.0).abs() < 1e-12, "{}", r[0].threshold);
     }
 
     #[test]

@@ -237,7 +237,7 @@ pub fn write_report_from(
             "<section class=\"top\" id=\"history\"><h2>History</h2>\n{}<p class=\"note\">{} \
              run(s) of suite <code>{}</code> including this one. Regression rule: the bad change \
              of a config's mean exceeds both the 95% interval of the difference, √(h₀² + h₁²), \
-             and the metric's tolerance (SS {}, CS {}, NL {}, SL {}, time {}%).</p>\n{}</section>\n",
+             and the metric's tolerance (SS {}, CS {}, NL {}, SL {}, time {}% and at least {} s).</p>\n{}</section>\n",
             summary::regressions_section(&regressions, baselines),
             entries.len(),
             esc(&suite),
@@ -246,6 +246,7 @@ pub fn write_report_from(
             cfg.regression.nl,
             cfg.regression.sl,
             cfg.regression.time_rel * 100.0,
+            cfg.regression.time_abs_s,
             plot_html(&hist_figs)
         );
     }
