@@ -185,8 +185,16 @@ fn print_checks(p: &pipeline::print_check::PrintCheck) {
                 format!("{c:.1} mm above the table")
             }
         });
+    let foot = if st.base_flattened_mm > 0.0 {
+        format!(
+            " on a {:.1} mm flat foot (as `mia export` prints it)",
+            st.base_flattened_mm
+        )
+    } else {
+        String::new()
+    };
     println!(
-        "print: {} part(s), {} (centre of mass {:.1} mm inside the {:.0} mm² support, {:.1} mm required), {rest}; thinnest wall {:.2} mm (minimum {:.2}); overhang beyond {}° {:.0} mm² ({:.0}%)",
+        "print: {} part(s), {}{foot} (centre of mass {:.1} mm inside the {:.0} mm² support, {:.1} mm required), {rest}; thinnest wall {:.2} mm (minimum {:.2}); overhang beyond {}° {:.0} mm² ({:.0}%)",
         st.parts,
         if st.stands { "stands" } else { "tips over" },
         st.tipping_margin_mm,

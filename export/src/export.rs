@@ -157,6 +157,56 @@ pub fn check_scene_mesh(mesh: &TriangleMesh, cfg: &StandConfig) -> StandReport {
     )
 }
 
+/// The mesh as `mia export` prints it: when it would tip over and `max_base_mm` allows, it
+/// gets a flat foot (`flatten_base`, in steps of `base_step_mm` up to the first that makes
+/// it stand), made in the scene along +y, keeping the lowest point where the design rests on
+/// the table, so that the file, its recorded frame and the verifier all see the same object.
+/// Returns the mesh (borrowed when unchanged) and the foot's thickness, mm (0: none; also 0
+/// when no foot up to the limit makes it stand, and the mesh is returned as designed).
+pub fn with_foot<'m>(
+    mesh: &'m TriangleMesh,
+    st: &StandConfig,
+) -> (std::borrow::Cow<'m, TriangleMesh>, f64) {
+    use std::borrow::Cow;
+    let in_mm = |m: &TriangleMesh| to_frame(m, &frame_for(m, PrintUnit::Millimetre));
+    if st.max_base_mm <= 0.0 || st.base_step_mm <= 0.0 || stands(&in_mm(mesh), st) {
+        return (Cow::Borrowed(mesh), 0.0);
+    }
+    let steps = (st.max_base_mm / st.base_step_mm).floor() as usize;
+    for k in 1..=steps {
+        let base_mm = k as f64 * st.base_step_mm;
+        let flat = flatten_base(mesh, glam::Vec3::Y, (base_mm * 1e-3) as f32);
+        if stands(&in_mm(&flat), st) {
+            return (Cow::Owned(flat), base_mm);
+        }
+    }
+    (Cow::Borrowed(mesh), 0.0)
+}
+
+/// The stand checks of a scene-coordinate mesh as `mia export` would print it (with the foot
+/// of [`with_foot`] when it needs one, recorded in `base_flattened_mm`), without writing a
+/// file.
+pub fn check_scene_mesh_as_exported(mesh: &TriangleMesh, cfg: &StandConfig) -> StandReport {
+    let (footed, base_mm) = with_foot(mesh, cfg);
+    let mut report = check_scene_mesh(&footed, cfg);
+    note_foot(&mut report, base_mm, cfg);
+    report
+}
+
+/// Records the foot in `stand`, and says in its tipping message that no foot helped.
+fn note_foot(stand: &mut StandReport, base_mm: f64, st: &StandConfig) {
+    stand.base_flattened_mm = base_mm;
+    if !stand.stands && st.max_base_mm > 0.0 {
+        let note = format!("(no flat base up to {} mm makes it stand)", st.max_base_mm);
+        for f in stand.failures.iter_mut().chain(stand.warnings.iter_mut()) {
+            if f.contains("tips over") {
+                f.push(' ');
+                f.push_str(&note);
+            }
+        }
+    }
+}
+
 /// Exports `mesh` (scene coordinates) to `out`. Nothing is written when the print fails a
 /// check that the configuration does not waive (parts, tipping).
 pub fn export_mesh(
@@ -169,32 +219,10 @@ pub fn export_mesh(
         path: out.to_path_buf(),
         message: d.to_string(),
     })?;
-    // A print that would tip over gets a flat foot, made in the scene (along +y, keeping the
-    // lowest point where the design rests on the table) so that the file, its recorded frame
-    // and the verifier all see the same object.
     let st = &cfg.stand;
-    let mut base_mm = 0.0;
-    let mut mesh = std::borrow::Cow::Borrowed(mesh);
-    let in_mm = |m: &TriangleMesh| to_frame(m, &frame_for(m, PrintUnit::Millimetre));
-    if st.max_base_mm > 0.0 && !stands(&in_mm(&mesh), st) {
-        let original = mesh.clone().into_owned();
-        let steps = (st.max_base_mm / st.base_step_mm).floor() as usize;
-        for k in 1..=steps {
-            base_mm = k as f64 * st.base_step_mm;
-            let flat = flatten_base(&original, glam::Vec3::Y, (base_mm * 1e-3) as f32);
-            let ok = stands(&in_mm(&flat), st);
-            mesh = std::borrow::Cow::Owned(flat);
-            if ok {
-                break;
-            }
-        }
-        if !stands(&in_mm(&mesh), st) {
-            // No base up to the limit helps: report the print as designed.
-            mesh = std::borrow::Cow::Owned(original);
-            base_mm = 0.0;
-        }
-    }
+    let (mesh, base_mm) = with_foot(mesh, st);
     let mesh = mesh.as_ref();
+    let in_mm = |m: &TriangleMesh| to_frame(m, &frame_for(m, PrintUnit::Millimetre));
     let frame = frame_for(mesh, cfg.unit);
     let print = to_frame(mesh, &frame);
     // The checks work in millimetres whatever the file's unit.
@@ -204,16 +232,7 @@ pub fn export_mesh(
         in_mm(mesh)
     };
     let mut stand = check_stand(&mm, st);
-    stand.base_flattened_mm = base_mm;
-    if !stand.stands && st.max_base_mm > 0.0 {
-        let note = format!("(no flat base up to {} mm makes it stand)", st.max_base_mm);
-        for f in stand.failures.iter_mut().chain(stand.warnings.iter_mut()) {
-            if f.contains("tips over") {
-                f.push(' ');
-                f.push_str(&note);
-            }
-        }
-    }
+    note_foot(&mut stand, base_mm, st);
     if !stand.failures.is_empty() {
         return Err(ExportError::NotPrintable {
             path: out.to_path_buf(),
@@ -507,5 +526,72 @@ mod tests {
         let mut cfg = ExportConfig::default();
         cfg.stand.allow_parts = true;
         export_mesh(&m, &out, "two", &cfg).unwrap();
+    }
+
+    /// A 16-sided prism lying on one of its edges (scene coordinates, y up), 20 mm across:
+    /// it touches the bed along a line, so it tips without a foot and stands with one.
+    fn lying_prism() -> TriangleMesh {
+        let (r, sides, x0, x1) = (0.01f32, 16, -0.02f32, 0.02f32);
+        let centre = Vec3::new(0.0, 0.76 + r, 0.045);
+        let ring = |x: f32, k: usize| {
+            let a = k as f32 / sides as f32 * std::f32::consts::TAU;
+            Vec3::new(x, centre.y - r * a.cos(), centre.z + r * a.sin())
+        };
+        let mut positions: Vec<Vec3> = (0..sides).map(|k| ring(x0, k)).collect();
+        positions.extend((0..sides).map(|k| ring(x1, k)));
+        positions.push(Vec3::new(x0, centre.y, centre.z));
+        positions.push(Vec3::new(x1, centre.y, centre.z));
+        let (c0, c1) = (2 * sides as u32, 2 * sides as u32 + 1);
+        let mut triangles = Vec::new();
+        for k in 0..sides as u32 {
+            let j = (k + 1) % sides as u32;
+            let n = sides as u32;
+            triangles.push([k, j, n + j]);
+            triangles.push([k, n + j, n + k]);
+            triangles.push([c0, j, k]);
+            triangles.push([c1, n + k, n + j]);
+        }
+        let mut m = TriangleMesh {
+            positions,
+            colours: None,
+            triangles,
+        };
+        if m.signed_volume() < 0.0 {
+            for t in &mut m.triangles {
+                t.swap(1, 2);
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn verify_and_export_see_the_same_foot() {
+        let m = lying_prism();
+        m.validate().unwrap();
+        let st = StandConfig::default();
+        let bare = check_scene_mesh(&m, &st);
+        assert!(!bare.stands, "a prism on an edge tips: {bare:?}");
+        let as_exported = check_scene_mesh_as_exported(&m, &st);
+        assert!(as_exported.stands, "{as_exported:?}");
+        assert!(as_exported.base_flattened_mm > 0.0 && as_exported.base_flattened_mm <= 1.0);
+        let dir = tempfile::tempdir().unwrap();
+        let s = export_mesh(
+            &m,
+            &dir.path().join("p.3mf"),
+            "prism",
+            &ExportConfig::default(),
+        )
+        .unwrap();
+        assert_eq!(s.stand.base_flattened_mm, as_exported.base_flattened_mm);
+        assert_eq!(s.stand.tipping_margin_mm, as_exported.tipping_margin_mm);
+        assert_eq!(s.stand.support_area_mm2, as_exported.support_area_mm2);
+        // No foot allowed: the same report as the bare mesh, with the reason.
+        let no_foot = StandConfig {
+            max_base_mm: 0.0,
+            ..st
+        };
+        let r = check_scene_mesh_as_exported(&m, &no_foot);
+        assert!(!r.stands && r.base_flattened_mm == 0.0);
+        assert_eq!(r.tipping_margin_mm, bare.tipping_margin_mm);
     }
 }

@@ -24,8 +24,9 @@ mod stand;
 
 pub use error::ExportError;
 pub use export::{
-    check_scene_mesh, export_design, export_mesh, record_in_design_json, record_printability,
-    ColourMode, ExportConfig, ExportFormat, ExportSummary, FilamentSummary, DEFAULT_PRINT_FILE,
+    check_scene_mesh, check_scene_mesh_as_exported, export_design, export_mesh,
+    record_in_design_json, record_printability, with_foot, ColourMode, ExportConfig, ExportFormat,
+    ExportSummary, FilamentSummary, DEFAULT_PRINT_FILE,
 };
 pub use lab::{delta_e, lab_to_srgb, srgb_to_lab};
 pub use quantise::{parse_palette, quantise, PaletteSource, QuantiseConfig, Quantised};

@@ -1,6 +1,8 @@
 //! The print checks of `mia verify`: does the mesh rest on the scene's table, and would it
 //! print as one part that stands (tipping with margin), with walls the printer can make and
-//! how much overhang needs support (`export::check_stand`, the checks `mia export` applies).
+//! how much overhang needs support (`export::check_stand`, the checks `mia export` applies),
+//! on the mesh as `mia export` would print it: with the flat foot it adds to a design that
+//! would otherwise tip (`export::with_foot`), so that verify and export agree.
 
 use serde::{Deserialize, Serialize};
 
@@ -24,7 +26,7 @@ pub fn print_check(
     mesh: &scenes::TriangleMesh,
     cfg: &export::StandConfig,
 ) -> PrintCheck {
-    let mut stand = export::check_scene_mesh(mesh, cfg);
+    let mut stand = export::check_scene_mesh_as_exported(mesh, cfg);
     let table_clearance_mm = scene.table.as_ref().and_then(|t| {
         let (lo, _) = mesh.bounds()?;
         Some(1000.0 * (lo.y - t.top_center.y) as f64)
