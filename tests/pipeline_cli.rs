@@ -240,6 +240,57 @@ fn eval_and_verify_measure_a_design() {
     assert_eq!(m["views"].as_array().unwrap().len(), 4);
     assert!(m["design"]["design_ss"].as_f64().unwrap() > 0.5);
     assert!(m["printability"]["watertight"].as_bool().unwrap());
+    assert_eq!(m["colour_designed"], true);
+    assert!(m["cs"].as_f64().is_some() && !table.contains("designs no colour"));
+    // A method without colour (the visual hull) shows "–" for CS and says why.
+    let hull = dir.path().join("hull");
+    ok(&mia(&[
+        "--quiet",
+        "design",
+        "--method",
+        "hull",
+        "--grid",
+        "24",
+        "--front",
+        p(&t.join("sun.png")),
+        "--mirror",
+        p(&t.join("star.png")),
+        "--out",
+        p(&hull),
+    ]));
+    let hull_renders = dir.path().join("hull-renders");
+    ok(&mia(&[
+        "--quiet",
+        "render",
+        p(&hull.join("design.ply")),
+        "--out",
+        p(&hull_renders),
+        "--angles",
+        "1",
+        "--spp",
+        "2",
+        "--size",
+        "48",
+        "--views",
+        "direct,mirror",
+    ]));
+    let hull_table = ok(&mia(&[
+        "eval",
+        "--design",
+        p(&hull),
+        "--renders",
+        p(&hull_renders),
+    ]));
+    assert!(
+        hull_table.contains("CS –: hull designs no colour"),
+        "{hull_table}"
+    );
+    let mean_row = hull_table.lines().find(|l| l.starts_with("mean")).unwrap();
+    assert!(mean_row.contains('–'), "{hull_table}");
+    let hm: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(hull_renders.join("metrics.json")).unwrap())
+            .unwrap();
+    assert_eq!(hm["colour_designed"], false);
     // eval on a folder that is not a design says so.
     let bad = mia(&["eval", "--design", p(dir.path()), "--renders", p(&renders)]);
     assert_eq!(bad.status.code(), Some(1));

@@ -30,6 +30,15 @@ pub struct Evaluation {
     pub printability: Printability,
     /// From design.json when the mesh came from `mia design`.
     pub design: Option<DesignFacts>,
+    /// Whether the design's method designs colour. `false` for `sa`, `sar` and `hull`, whose
+    /// meshes are coloured by projecting the targets only so that the renders look like
+    /// them: their `cs` measures that projection, not the method, and the table shows "–".
+    #[serde(default = "designed")]
+    pub colour_designed: bool,
+}
+
+fn designed() -> bool {
+    true
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -201,7 +210,12 @@ pub fn evaluate(
             },
         );
     }
+    let colour_designed = design
+        .as_ref()
+        .and_then(|d| optimizer::Method::parse(&d.method))
+        .is_none_or(|m| m.designs_colour());
     Ok(Evaluation {
+        colour_designed,
         renders_dir: renders_dir.to_path_buf(),
         mesh: mesh_path.to_path_buf(),
         front: front.to_path_buf(),
@@ -351,7 +365,11 @@ impl Evaluation {
     /// A short table for the terminal.
     pub fn table(&self) -> String {
         let mut s = String::new();
-        let cs = |c: Option<f64>| c.map_or("–".to_string(), |c| format!("{c:.3}"));
+        let shown = self.colour_designed;
+        let cs = |c: Option<f64>| {
+            c.filter(|_| shown)
+                .map_or("–".to_string(), |c| format!("{c:.3}"))
+        };
         s.push_str(&format!(
             "{:<8} {:>6} {:>6} {:>6} {:>8}\n",
             "view", "SS ↑", "CS ↓", "NL ↓", "worst SS"
@@ -384,6 +402,15 @@ impl Evaluation {
                 cs(d.design_cs),
                 d.time_s,
                 d.peak_rss_bytes as f64 / 1e6
+            ));
+        }
+        if !self.colour_designed {
+            let method = self
+                .design
+                .as_ref()
+                .map_or("the method", |d| d.method.as_str());
+            s.push_str(&format!(
+                "CS –: {method} designs no colour (its mesh carries the targets projected onto it, for the renders only; metrics.json keeps that projection's CS)\n"
             ));
         }
         let p = &self.printability;
