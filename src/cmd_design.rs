@@ -135,6 +135,10 @@ pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
     cfg.pwa.enabled &= !args.no_pwa;
     cfg.ivp.enabled &= !args.no_ivp;
     cfg.scd.enabled &= !args.no_scd;
+    // Checked here as well as in the library so that the message names the config file.
+    if let (Err(e), Some(p)) = (cfg.validate(), &args.config) {
+        bail!("{e} (from {} and the command line)", p.display());
+    }
     let pick = |given: &Option<PathBuf>, saved: Option<&PathBuf>, what: &str| -> Result<PathBuf> {
         given
             .clone()

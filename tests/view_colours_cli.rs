@@ -1,7 +1,9 @@
 //! The printed colours come from the pictures of the views that see each vertex
 //! (`[mesh] colour_from_views`, the default): measured on path-traced albedo at the nominal
 //! view, the demo pair's CS is lower than with the optimised field's colours, and low in
-//! absolute terms. And `design.json`'s robust-range sweep holds the nominal view at its centre.
+//! absolute terms; the colour-edge refinement and the fill of unseen vertices lower it
+//! further without moving the surface. And `design.json`'s robust-range sweep holds the
+//! nominal view at its centre.
 
 mod common;
 use common::*;
@@ -76,6 +78,31 @@ fn colours_from_the_views_lower_the_path_traced_colour_error() {
     // The shape is the same either way.
     let ss = |e: &serde_json::Value| e["ss"].as_f64().unwrap();
     assert!((ss(&views) - ss(&field)).abs() < 1e-3);
+
+    // Before the colour-edge refinement and the fill of unseen vertices (session 8's
+    // defaults): a higher CS, the same shape; the refined mesh stays closed.
+    let (plain, plain_dj) = design_and_eval(
+        tmp.path(),
+        "plain",
+        "[mesh]\ncolour_fill_unseen = false\ncolour_refine_levels = 0\n",
+    );
+    assert!(
+        cs(&views) < 0.9 * cs(&plain),
+        "CS refined and filled {} vs plain {}",
+        cs(&views),
+        cs(&plain)
+    );
+    assert!((ss(&views) - ss(&plain)).abs() < 2e-3);
+    let passes = dj["mesh"]["colour_refine"].as_array().unwrap();
+    assert!(!passes.is_empty() && passes[0]["split_edges"].as_u64().unwrap() > 0);
+    assert!(plain_dj["mesh"]["colour_refine"]
+        .as_array()
+        .unwrap()
+        .is_empty());
+    assert!(
+        dj["mesh"]["triangles"].as_u64().unwrap() > plain_dj["mesh"]["triangles"].as_u64().unwrap()
+    );
+    assert_eq!(dj["mesh"]["watertight"], true);
 
     // The robust-range sweep: 5 × 5 angles over the scene's range, the nominal view at its
     // centre with the same IoU design_metrics.mesh reports.

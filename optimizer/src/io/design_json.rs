@@ -141,6 +141,10 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
                 "both": c.both,
                 "unseen": c.unseen,
             })),
+            "colour_refine": printed.colour_refine.iter().map(|p| serde_json::json!({
+                "split_edges": p.split_edges,
+                "triangles_after": p.triangles_after,
+            })).collect::<Vec<_>>(),
             "decimation": printed.decimation.as_ref().map(|d| serde_json::json!({
                 "keep": cfg.mesh.decimate,
                 "triangles_before": d.triangles_before,

@@ -43,6 +43,21 @@ pub struct MeshConfig {
     /// grid over the scene's range (k made odd, so the nominal angle is on it), all weighted
     /// alike, which trades colour at the nominal view for colour over the range (1).
     pub colour_angles: usize,
+    /// Colour-edge refinement (`mesh/colour_refine.rs`): up to this many passes (2; 0: off)
+    /// split every edge whose vertices' colours differ by more than `colour_refine_threshold`
+    /// (0.1) in a channel (sRGB 0–1) and that is longer than `colour_refine_min_px` (1) target
+    /// pixels, and colour the new vertices from the pictures. The surface does not move.
+    /// With `colour_fill_unseen`, at 128³ on five generated pairs: path-traced CS at the
+    /// nominal view 0.0131 → 0.0090, the same SS, +10% triangles (three passes at 0.05 and
+    /// half a pixel: 0.0094 without the fill, +93% triangles; PERFORMANCE.md, session 8).
+    pub colour_refine_levels: usize,
+    pub colour_refine_threshold: f32,
+    pub colour_refine_min_px: f32,
+    /// Vertices no view sees take the colour of the nearest seen ones instead of the
+    /// field's (`view_colours::fill_from_seen`; true), so no seam of the field's mixed colour
+    /// shows where a view's sight of the surface ends (alone: CS 0.0131 → 0.0096 on the same
+    /// pairs).
+    pub colour_fill_unseen: bool,
     /// The robust-range sweep (`mesh/range.rs`): elevations × azimuths over the scene's
     /// ranges (5 × 5; made odd so the nominal view is on the grid), and the IoU both views
     /// must reach for an angle to count as robust (0.9).
@@ -105,6 +120,10 @@ impl Default for MeshConfig {
             colour_depth_tolerance: 1.0,
             colour_view_sharpness: 8.0,
             colour_angles: 1,
+            colour_refine_levels: 2,
+            colour_fill_unseen: true,
+            colour_refine_threshold: 0.1,
+            colour_refine_min_px: 1.0,
             range_elevations: 5,
             range_azimuths: 5,
             range_min_iou: 0.9,
@@ -138,6 +157,8 @@ impl MeshConfig {
             ("mesh.colour_depth_tolerance", self.colour_depth_tolerance),
             ("mesh.colour_view_sharpness", self.colour_view_sharpness),
             ("mesh.range_min_iou", self.range_min_iou),
+            ("mesh.colour_refine_threshold", self.colour_refine_threshold),
+            ("mesh.colour_refine_min_px", self.colour_refine_min_px),
             ("mesh.join_strut_mm", self.join_strut_mm),
             ("mesh.join_step_cost_px", self.join_step_cost_px),
             ("mesh.rest_band_mm", self.rest_band_mm),
@@ -155,6 +176,15 @@ impl MeshConfig {
             return Err(ConfigError::rule(format!(
                 "mesh.range_elevations × mesh.range_azimuths: {} × {} angles is more than the sweep allows (441)",
                 self.range_elevations, self.range_azimuths
+            )));
+        }
+        if self.colour_refine_levels > 4
+            || self.colour_refine_threshold < 0.0
+            || self.colour_refine_min_px < 0.0
+        {
+            return Err(ConfigError::rule(format!(
+                "mesh.colour_refine_levels {} must be at most 4 (each pass can split every edge), mesh.colour_refine_threshold {} and mesh.colour_refine_min_px {} not negative",
+                self.colour_refine_levels, self.colour_refine_threshold, self.colour_refine_min_px
             )));
         }
         if self.iso_search && !(self.iso_step > 0.0 && self.iso_step <= 0.5) {

@@ -182,7 +182,7 @@ pub(super) fn strut_pixels(
 }
 
 /// Pixels a voxel's projection covers, at the grid's centre in the direct view.
-fn pixels_per_voxel(geom: &GridGeometry, view: &DesignView) -> f32 {
+pub(super) fn pixels_per_voxel(geom: &GridGeometry, view: &DesignView) -> f32 {
     let c = geom.min + Vec3::splat(0.5 * geom.n as f32 * geom.voxel);
     let (Some(a), Some(b)) = (view.project(c), view.project(c + Vec3::X * geom.voxel)) else {
         return 1.0;

@@ -1,6 +1,7 @@
 //! From the final grid to the printed mesh: cavity filling and component labelling
 //! (`components`), `marching` cubes, Taubin `smoothing`, the colour `bake`,
-//! colours from the pictures of the views that see each vertex (`view_colours`),
+//! colours from the pictures of the views that see each vertex (`view_colours`), made finer
+//! where the colour changes (`colour_refine`),
 //! the robust range over the viewer's angles (`range`), the plinth that rests the design on
 //! the table (`rest`), `decimate` and the mesh's printability figures (`mesh_stats`), joined in one step by
 //! [`printed_mesh`]; `fit` chooses the extraction level that keeps the designed silhouettes
@@ -8,6 +9,7 @@
 //! parameters of every step.
 
 mod bake;
+mod colour_refine;
 mod components;
 mod config;
 mod decimate;

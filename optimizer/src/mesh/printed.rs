@@ -3,6 +3,7 @@
 //! Taubin smoothing, colour bake, optional decimation), and the printed mesh's IoU.
 
 use super::bake::bake_colours;
+use super::colour_refine::{split_colour_edges, RefinePass, RefineSettings};
 use super::config::MeshConfig;
 use super::decimate::{decimate, DecimateReport, DecimateSettings};
 use super::fit::{fit_mesh, mesh_iou, IsoTrial};
@@ -45,6 +46,8 @@ pub struct PrintedMesh {
     pub legs: Option<LegReport>,
     /// Where the vertex colours came from, when they came from the pictures.
     pub view_colours: Option<ViewColourReport>,
+    /// The colour-edge refinement passes (`mesh/colour_refine.rs`), in order.
+    pub colour_refine: Vec<RefinePass>,
     /// How the design was rested on the table (`mesh.rest_on_table`), or why it was not.
     pub rest: Option<RestReport>,
     pub rest_skipped: Option<&'static str>,
@@ -156,20 +159,38 @@ pub fn printed_mesh(
     }
     let t0 = lap(Phase::MeshFit, t0);
     bake_colours(&mut mesh, geom, occupancy, colour, cfg.colour_inset);
+    let mut colour_refine = Vec::new();
     let view_colours = cfg.colour_from_views.then(|| {
         let angles = if cfg.colour_angles <= 1 {
             vec![against.nominal]
         } else {
             angle_grid(against.scene, (cfg.colour_angles, cfg.colour_angles)).2
         };
-        colour_from_views(
-            &mut mesh,
-            against.scene,
-            &angles,
-            against.targets,
-            cfg.colour_depth_tolerance * geom.voxel,
-            cfg.colour_view_sharpness,
-        )
+        let recolour = |mesh: &mut TriangleMesh| {
+            colour_from_views(
+                mesh,
+                against.scene,
+                &angles,
+                against.targets,
+                cfg.colour_depth_tolerance * geom.voxel,
+                cfg.colour_view_sharpness,
+                cfg.colour_fill_unseen,
+            )
+        };
+        let mut report = recolour(&mut mesh);
+        let settings = RefineSettings {
+            threshold: cfg.colour_refine_threshold,
+            min_edge: cfg.colour_refine_min_px * metres_per_pixel(geom, against),
+        };
+        for _ in 0..cfg.colour_refine_levels {
+            let (pass, added) = split_colour_edges(&mut mesh, &settings);
+            colour_refine.push(pass);
+            if added.is_empty() {
+                break;
+            }
+            report = recolour(&mut mesh);
+        }
+        report
     });
     let t0 = lap(Phase::MeshColour, t0);
     mesh.validate()
@@ -231,9 +252,21 @@ pub fn printed_mesh(
         parts: fitted.parts,
         legs: fitted.legs,
         view_colours,
+        colour_refine,
         rest,
         rest_skipped,
         range,
         iou,
     })
+}
+
+/// The finer of the two design views' pixel footprints at the design cube's centre, metres.
+fn metres_per_pixel(geom: &GridGeometry, against: &MeshTargets) -> f32 {
+    let [a, b] = against.targets;
+    let direct = crate::render::design_views(against.scene, &against.nominal, a.width, a.height)[0];
+    let mirror = crate::render::design_views(against.scene, &against.nominal, b.width, b.height)[1];
+    let px = super::join::pixels_per_voxel(geom, &direct)
+        .max(super::join::pixels_per_voxel(geom, &mirror))
+        .sqrt();
+    geom.voxel / px
 }

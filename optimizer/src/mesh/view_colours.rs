@@ -31,6 +31,8 @@ pub struct ViewColourReport {
 /// `depth_tolerance` (metres) is how far behind the nearest surface at its pixel a vertex
 /// may lie and still count as seen. `sharpness` ≥ 1 raises each view's weight (the cosine
 /// it sees the surface at) to that power: 1 blends, large values pick the better view.
+/// With `fill_unseen`, vertices no view sees take their colour from the nearest seen ones
+/// (see [`fill_from_seen`]) instead of keeping the field's.
 pub fn colour_from_views(
     mesh: &mut TriangleMesh,
     scene: &Scene,
@@ -38,6 +40,7 @@ pub fn colour_from_views(
     targets: [&Target; 2],
     depth_tolerance: f32,
     sharpness: f32,
+    fill_unseen: bool,
 ) -> ViewColourReport {
     let normals = vertex_normals(mesh);
     let vertices = mesh.positions.len();
@@ -74,6 +77,7 @@ pub fn colour_from_views(
                 });
         }
     }
+    let triangles = &mesh.triangles;
     let Some(colours) = mesh.colours.as_mut() else {
         return ViewColourReport::default();
     };
@@ -81,6 +85,10 @@ pub fn colour_from_views(
         if acc[3] > 0.0 {
             *colour = [0, 1, 2].map(|ch| (acc[ch] / acc[3]).clamp(0.0, 1.0));
         }
+    }
+    if fill_unseen {
+        let seen: Vec<bool> = sum.iter().map(|acc| acc[3] > 0.0).collect();
+        fill_from_seen(triangles, colours, &seen);
     }
     let mut report = ViewColourReport::default();
     for by in seen_by {
@@ -94,9 +102,121 @@ pub fn colour_from_views(
     report
 }
 
+/// Gives every vertex not `seen` the mean colour of its neighbours nearer (in edges) to the
+/// seen ones, layer by layer outwards from them; vertices of parts with no seen vertex keep
+/// their colour.
+///
+/// Why: the triangles where a view's sight of the surface ends (a rounded stroke turning
+/// away, a vertex just behind a nearer surface) have seen and unseen corners, and are
+/// drawn with the colour interpolated between them. The field's colour at an unseen corner
+/// is a soft mix of both pictures, which bled into the seen side as a seam of the other
+/// picture's colour.
+pub fn fill_from_seen(triangles: &[[u32; 3]], colours: &mut [[f32; 3]], seen: &[bool]) {
+    let n = colours.len();
+    // Vertex adjacency in compressed rows (each triangle's three edges, both ways).
+    let mut degree = vec![0u32; n + 1];
+    for t in triangles {
+        for &v in t {
+            degree[v as usize + 1] += 2;
+        }
+    }
+    for i in 0..n {
+        degree[i + 1] += degree[i];
+    }
+    let mut next = degree.clone();
+    let mut neighbours = vec![0u32; degree[n] as usize];
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            neighbours[next[a as usize] as usize] = b;
+            next[a as usize] += 1;
+            neighbours[next[b as usize] as usize] = a;
+            next[b as usize] += 1;
+        }
+    }
+    // Each row sorted and its repeats (an edge shared by two triangles) moved out of the
+    // row's used length, so every neighbour counts once.
+    let mut used = vec![0u32; n];
+    for v in 0..n {
+        let row = &mut neighbours[degree[v] as usize..degree[v + 1] as usize];
+        row.sort_unstable();
+        let mut k = 0;
+        for i in 0..row.len() {
+            if i == 0 || row[i] != row[k - 1] {
+                row[k] = row[i];
+                k += 1;
+            }
+        }
+        used[v] = k as u32;
+    }
+    let around = |v: usize| &neighbours[degree[v] as usize..(degree[v] + used[v]) as usize];
+    let mut done = seen.to_vec();
+    let mut layer: Vec<usize> = (0..n)
+        .filter(|&v| !done[v] && around(v).iter().any(|&u| done[u as usize]))
+        .collect();
+    while !layer.is_empty() {
+        // Each vertex of the layer from the neighbours finished before the layer, so the
+        // result does not depend on the order within it.
+        let filled: Vec<[f32; 3]> = layer
+            .iter()
+            .map(|&v| {
+                let (mut acc, mut count) = ([0.0f32; 3], 0.0f32);
+                for &u in around(v).iter().filter(|&&u| done[u as usize]) {
+                    for ch in 0..3 {
+                        acc[ch] += colours[u as usize][ch];
+                    }
+                    count += 1.0;
+                }
+                acc.map(|c| c / count)
+            })
+            .collect();
+        for (&v, c) in layer.iter().zip(filled) {
+            colours[v] = c;
+            done[v] = true;
+        }
+        let mut frontier: Vec<usize> = layer
+            .iter()
+            .flat_map(|&v| around(v).iter().map(|&u| u as usize))
+            .filter(|&u| !done[u])
+            .collect();
+        frontier.sort_unstable();
+        frontier.dedup();
+        layer = frontier;
+    }
+}
+
 fn kind_index(kind: ViewKind) -> usize {
     match kind {
         ViewKind::Mirror => 1,
         _ => 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unseen_vertices_take_the_nearest_seen_colours_layer_by_layer() {
+        // A strip of triangles over vertices 0..6 (each triangle i, i + 1, i + 2), and a
+        // separate triangle 6, 7, 8 that no view sees.
+        let triangles = vec![[0, 1, 2], [1, 3, 2], [2, 3, 4], [3, 5, 4], [6, 7, 8]];
+        let red = [1.0, 0.0, 0.0];
+        let blue = [0.0, 0.0, 1.0];
+        let field = [0.5, 0.5, 0.5];
+        let mut colours = vec![red, blue, field, field, field, field, field, field, field];
+        let seen = [true, true, false, false, false, false, false, false, false];
+        fill_from_seen(&triangles, &mut colours, &seen);
+        assert_eq!(colours[0], red, "seen vertices keep their colour");
+        assert_eq!(colours[1], blue);
+        // Vertex 2 touches 0 and 1; vertex 3 touches 1 only among the seen.
+        assert_eq!(colours[2], [0.5, 0.0, 0.5]);
+        assert_eq!(colours[3], blue);
+        // Vertices 4 and 5 are the second layer: 4 touches 2 and 3 of the first, 5 only 3
+        // (its other neighbour, 4, is of its own layer).
+        assert_eq!(colours[4], [0.25, 0.0, 0.75]);
+        assert_eq!(colours[5], blue);
+        // A part no view sees keeps the field's colour.
+        assert!(colours[6..].iter().all(|&c| c == field));
     }
 }
