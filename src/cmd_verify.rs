@@ -40,8 +40,8 @@ pub struct VerifyArgs {
     /// in every pixel for everything (the old, slower way).
     #[arg(long, value_enum, default_value_t = SamplingArg::Adaptive)]
     pub sampling: SamplingArg,
-    /// Relative standard error of a picture pixel's luminance at which adaptive sampling
-    /// stops (default 0.25).
+    /// Relative standard error of a direct or mirror picture pixel's luminance at which
+    /// adaptive sampling stops (default 0.5; their metrics do not depend on it).
     #[arg(long, value_name = "E")]
     pub noise_target: Option<f32>,
     /// The same for the hero pictures (object and mirror together), which people look at

@@ -72,14 +72,23 @@ pub struct VerifyOptions {
 
 /// The hero pictures' noise target in `mia verify` (relative standard error of a pixel's
 /// luminance): the picture people look at. At 0.1 the demo design's hero views take about 18
-/// path samples per pixel instead of 6 at the other views' 0.25 (measured, PERFORMANCE.md).
+/// path samples per pixel (measured, PERFORMANCE.md).
 pub const HERO_NOISE_TARGET: f32 = 0.1;
 
+/// The direct and mirror pictures' noise target in `mia verify`. Their metrics come from the
+/// geometry pass, so the pictures only show what was scored (the silhouette, its colours and
+/// shading) and the hero view is the one to look at: at 0.5 the demo design's direct and
+/// mirror views take about 4.4 path samples per pixel instead of 7.7 at
+/// [`pathtracer::AdaptiveSampling`]'s default 0.25, a fifth less CPU for the whole command
+/// with every metric bit-identical (PERFORMANCE.md, "Session 8").
+pub const PICTURE_NOISE_TARGET: f32 = 0.5;
+
 /// `mia verify`'s default adaptive sampling: [`pathtracer::AdaptiveSampling`]'s defaults
-/// (metrics from the geometry pass, pictures to a relative noise of 0.25), the hero view to
-/// [`HERO_NOISE_TARGET`].
+/// (metrics from the geometry pass) with the direct and mirror pictures to
+/// [`PICTURE_NOISE_TARGET`] and the hero view to [`HERO_NOISE_TARGET`].
 pub fn verify_adaptive() -> pathtracer::AdaptiveSampling {
     pathtracer::AdaptiveSampling {
+        noise_target: PICTURE_NOISE_TARGET,
         hero_noise_target: Some(HERO_NOISE_TARGET),
         ..Default::default()
     }
