@@ -63,6 +63,8 @@ struct WideNode {
     child_base: u32,
     primitive_base: u32,
     imask: u32,
+    /// Bit `c` set where slot `c` holds an internal child (obvhs: meta bits 3 and 4 set).
+    inner_slots: u32,
 }
 
 impl WideNode {
@@ -88,9 +90,18 @@ impl WideNode {
                 planes[2 * axis + 1][c] = if (fb as f64) < b { fb.next_up() } else { fb };
             }
         }
+        let mut inner_slots = 0u32;
+        for (c, &m) in n.child_meta.iter().enumerate() {
+            if m & (m << 1) & 0x10 != 0 {
+                // CWBVH's internal-child meta, which `hit_mask` relies on.
+                assert_eq!(m, 0b0010_0000 | (24 + c as u8), "CWBVH meta of slot {c}");
+                inner_slots |= 1 << c;
+            }
+        }
         WideNode {
             planes,
             meta: u64::from_le_bytes(n.child_meta),
+            inner_slots,
             child_base: n.child_base_idx,
             primitive_base: n.primitive_base_idx,
             imask: n.imask as u32,
@@ -185,10 +196,41 @@ impl WideNode {
         _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OS>(t0, t1)) as u32
     }
 
-    /// The obvhs hit mask from the slots the ray enters.
+    /// The obvhs hit mask from the slots the ray enters: the same bits as obvhs's
+    /// `get_child_and_index_bits` ([`WideNode::hit_mask_obvhs`], tested), computed for the
+    /// internal children all at once. An internal child in slot `c` has meta `0b001` and
+    /// `24 + c` (checked in [`WideNode::decode`]), so obvhs sets bit `24 + (c ^ oct)` for it:
+    /// the slot mask with its bits permuted by the XOR, three conditional swaps. Only the leaf
+    /// slots (triangle bits `child_bits << index` from their meta byte) take a loop.
     #[inline(always)]
-    fn hit_mask(&self, r: &BoxRay, mut slots: u32) -> u32 {
-        // obvhs `get_child_and_index_bits`: per slot, the bits to set and where.
+    fn hit_mask(&self, r: &BoxRay, slots: u32) -> u32 {
+        let inner = slots & self.inner_slots;
+        let oct = r.oct_inv4 & 7;
+        let mut m = inner;
+        if oct & 1 != 0 {
+            m = ((m & 0x55) << 1) | ((m >> 1) & 0x55);
+        }
+        if oct & 2 != 0 {
+            m = ((m & 0x33) << 2) | ((m >> 2) & 0x33);
+        }
+        if oct & 4 != 0 {
+            m = ((m & 0x0f) << 4) | ((m >> 4) & 0x0f);
+        }
+        let mut hit_mask = m << 24;
+        let mut leaves = slots & !self.inner_slots;
+        while leaves != 0 {
+            let shift = 8 * leaves.trailing_zeros();
+            leaves &= leaves - 1;
+            let meta = (self.meta >> shift) as u32;
+            hit_mask |= ((meta >> 5) & 7) << (meta & 0x1f);
+        }
+        hit_mask
+    }
+
+    /// obvhs's `get_child_and_index_bits` as it is, the reference [`WideNode::hit_mask`] is
+    /// tested against.
+    #[cfg(test)]
+    fn hit_mask_obvhs(&self, r: &BoxRay, mut slots: u32) -> u32 {
         let mut oct8 = r.oct_inv4 as u64;
         oct8 |= oct8 << 32;
         let meta8 = self.meta;
@@ -245,7 +287,11 @@ impl BoxRay {
                 Vec4::splat(origin.z),
             ],
             inv: inv.map(Vec4::splat),
-            near: std::array::from_fn(|a| 2 * a + (inv[a] < 0.0) as usize),
+            near: [
+                (inv[0] < 0.0) as usize,
+                2 + (inv[1] < 0.0) as usize,
+                4 + (inv[2] < 0.0) as usize,
+            ],
             oct_inv4,
         }
     }
@@ -445,6 +491,32 @@ mod tests {
         assert!(
             hits > 1000 && hits < checked,
             "{hits} of {checked} nodes hit"
+        );
+    }
+
+    /// The hit mask with the internal children permuted at once equals obvhs's per-slot
+    /// one on every node, for rays of all eight octants and every subset of hit slots.
+    #[test]
+    fn hit_mask_matches_obvhs() {
+        let mut rng = PixelSampler::new(5, 0, 0);
+        let accel = MeshAccel::new(&random_mesh(&mut rng, 3000));
+        let (mut inner, mut leaves) = (0usize, 0usize);
+        for octant in 0..8u32 {
+            let s = |bit: u32| if octant & bit != 0 { -1.0 } else { 1.0 };
+            let d = Vec3::new(s(1) * 0.3, s(2) * 0.5, s(4) * 0.8).normalize();
+            let r = BoxRay::new(Vec3A::ZERO, d.into(), Vec3A::ONE / Vec3A::from(d));
+            for node in &accel.nodes {
+                inner += node.inner_slots.count_ones() as usize;
+                leaves += (node.meta.to_le_bytes().iter().filter(|&&m| m != 0).count())
+                    - node.inner_slots.count_ones() as usize;
+                for slots in 0..256u32 {
+                    assert_eq!(node.hit_mask(&r, slots), node.hit_mask_obvhs(&r, slots));
+                }
+            }
+        }
+        assert!(
+            inner > 100 && leaves > 100,
+            "{inner} internal, {leaves} leaf slots"
         );
     }
 
