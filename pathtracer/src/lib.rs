@@ -22,8 +22,9 @@
 //! - `fit`: [`fit_mesh`] and [`mesh_warnings`] for a mesh placed in a scene.
 //! - `stats`: [`count_rays`], the rays a render casts by kind (for rays per second).
 //! - `summary`: [`RenderSummary`], which serialised is `render.json`.
-//! - `job`: [`render_scene`] (all views of all angles, to files) and [`render_camera`] /
-//!   [`render_world`] (one camera, in memory).
+//! - `job`: [`render_scene`] (all views of all angles, to files; [`SceneWorld`] to render
+//!   several such jobs in one world build) and [`render_camera`] / [`render_world`] (one
+//!   camera, in memory).
 
 mod adaptive;
 mod bvh;
@@ -51,7 +52,9 @@ pub mod film;
 pub use error::RenderError;
 pub use film::{read_aovs, Aovs, Film, FilmError};
 pub use fit::{fit_mesh, mesh_warnings};
-pub use job::{build_world, render_camera, render_scene, render_scene_with_source, render_world};
+pub use job::{
+    build_world, render_camera, render_scene, render_scene_with_source, render_world, SceneWorld,
+};
 pub use material::MirrorCoating;
 pub use sampling::{AdaptiveSampling, SampleCounts, Sampling};
 pub use settings::RenderSettings;

@@ -56,7 +56,7 @@ pub struct Shading {
 }
 
 /// Parameters of the world that are not in the scene file.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorldOptions {
     pub mirror_coating: MirrorCoating,
     /// sRGB colour of a mesh without vertex colours.

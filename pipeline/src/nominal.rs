@@ -33,20 +33,43 @@ pub fn render_and_score_nominal(
     (front, mirror): (&Path, &Path),
     targets: &TargetConfig,
 ) -> Result<NominalScores> {
-    let angle = centre_angle(&scene.viewer);
-    pathtracer::render_scene_with_source(
+    let world = pathtracer::SceneWorld::build(scene, mesh, Some(mesh_path), settings)
+        .map_err(|e| anyhow::anyhow!("render of the nominal view: {e}"))?;
+    render_and_score_nominal_in(
+        &world,
         scene,
-        mesh,
-        Some(mesh_path),
-        &[angle],
-        &[ViewKind::Direct, ViewKind::Mirror],
+        mesh.colours.is_some(),
         settings,
         out_dir,
-        false,
+        (front, mirror),
+        targets,
     )
-    .map_err(|e| anyhow::anyhow!("render of the nominal view: {e}"))?;
+}
+
+/// [`render_and_score_nominal`] in a world already built (`mia verify` renders the
+/// sampled angles in the same one); `coloured`: whether the mesh has vertex colours.
+pub fn render_and_score_nominal_in(
+    world: &pathtracer::SceneWorld,
+    scene: &Scene,
+    coloured: bool,
+    settings: &pathtracer::RenderSettings,
+    out_dir: &Path,
+    (front, mirror): (&Path, &Path),
+    targets: &TargetConfig,
+) -> Result<NominalScores> {
+    let angle = centre_angle(&scene.viewer);
+    world
+        .render_scene(
+            scene,
+            &[angle],
+            &[ViewKind::Direct, ViewKind::Mirror],
+            settings,
+            out_dir,
+            false,
+        )
+        .map_err(|e| anyhow::anyhow!("render of the nominal view: {e}"))?;
     // Only the views: SL and printability are the mesh's, measured once by the caller.
-    let ev = evaluate_views_only(out_dir, mesh.colours.is_some(), (front, mirror), targets)?;
+    let ev = evaluate_views_only(out_dir, coloured, (front, mirror), targets)?;
     Ok(NominalScores {
         elevation_deg: f64::from(angle.elevation_deg),
         azimuth_deg: f64::from(angle.azimuth_deg),

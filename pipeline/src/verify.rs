@@ -3,7 +3,7 @@
 //! the likely reason from the scene's geometry checks.
 
 use crate::eval::{evaluate, Evaluation};
-use crate::nominal::{render_and_score_nominal, NominalScores};
+use crate::nominal::{render_and_score_nominal_in, NominalScores};
 use anyhow::Result;
 use scenes::{check_scene, sample_angles, Scene, ViewKind};
 use serde::{Deserialize, Serialize};
@@ -164,17 +164,19 @@ pub fn verify(
     settings.fit = opts.fit;
     settings.sampling = opts.sampling;
     let render_dir = opts.out_dir.join("renders");
-    let summary = pathtracer::render_scene_with_source(
-        scene,
-        &mesh,
-        Some(mesh_path),
-        &angles,
-        &[ViewKind::Direct, ViewKind::Mirror, ViewKind::Hero],
-        &settings,
-        &render_dir,
-        opts.progress,
-    )
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // One world (its BVH build is serial) for the sampled angles and the nominal view.
+    let world = pathtracer::SceneWorld::build(scene, &mesh, Some(mesh_path), &settings)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let summary = world
+        .render_scene(
+            scene,
+            &angles,
+            &[ViewKind::Direct, ViewKind::Mirror, ViewKind::Hero],
+            &settings,
+            &render_dir,
+            opts.progress,
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
     // Evaluate the mesh as rendered (after --fit the renders show the fitted mesh).
     let eval_mesh = if opts.fit {
         let fitted = pathtracer::fit_mesh(&mesh, &scene.object);
@@ -199,10 +201,10 @@ pub fn verify(
         a.radiance_min_spp = 0;
     }
     let t_nominal = std::time::Instant::now();
-    let nominal = render_and_score_nominal(
+    let nominal = render_and_score_nominal_in(
+        &world,
         scene,
-        &mesh,
-        &eval_mesh,
+        mesh.colours.is_some(),
         &nominal_settings,
         &opts.out_dir.join("nominal"),
         (front, mirror),
