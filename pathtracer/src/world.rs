@@ -305,8 +305,9 @@ impl World {
             )
     }
 
-    /// The material at a hit.
-    #[inline]
+    /// The material at a hit. Inlined into the tile functions with the rest of the path (it
+    /// was their one out-of-line call per hit: 1.2% of the direct view's instructions).
+    #[inline(always)]
     pub fn shading(&self, hit: &Hit) -> Shading {
         match hit.surface {
             Surface::Object { triangle, b } => {
