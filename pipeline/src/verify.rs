@@ -164,9 +164,17 @@ pub fn verify(
     settings.fit = opts.fit;
     settings.sampling = opts.sampling;
     let render_dir = opts.out_dir.join("renders");
-    // One world (its BVH build is serial) for the sampled angles and the nominal view.
-    let world = pathtracer::SceneWorld::build(scene, &mesh, Some(mesh_path), &settings)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // One world for the sampled angles and the nominal view. Its BVH build is serial, so
+    // the print checks (serial too, and the mesh's alone) run beside it on the other core.
+    let (world, print) = std::thread::scope(|s| {
+        let print = s.spawn(|| crate::print_check::print_check(scene, &mesh, &opts.print));
+        let world = pathtracer::SceneWorld::build(scene, &mesh, Some(mesh_path), &settings);
+        let print = print
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (world, print)
+    });
+    let world = world.map_err(|e| anyhow::anyhow!("{e}"))?;
     let summary = world
         .render_scene(
             scene,
@@ -297,7 +305,6 @@ pub fn verify(
     let pass = verdicts.iter().all(|v| v.grade != "poor");
     let mut warnings = summary.warnings.clone();
     warnings.extend(checks.warnings.iter().map(|w| w.message.clone()));
-    let print = crate::print_check::print_check(scene, &mesh, &opts.print);
     let report = VerifyReport {
         evaluation,
         nominal,
