@@ -131,9 +131,10 @@ impl SceneWorld {
         })
     }
 
-    /// [`render_scene`] of this world. The settings may differ from the build's in
-    /// anything but what the world holds (mirror coating, default colour, ray offset, fit).
-    /// render.json's `build_seconds` is the world's one build.
+    /// [`render_scene`] of this world; `scene` must be the one it was built from (it gives
+    /// the cameras). The settings may differ from the build's in anything but what the world
+    /// holds (mirror coating, default colour, ray offset, fit: refused with a message).
+    /// render.json's `build_seconds` is the world's one build, shared by its renders.
     pub fn render_scene(
         &self,
         scene: &Scene,
