@@ -3,7 +3,7 @@
 //! the likely reason from the scene's geometry checks.
 
 use crate::eval::{evaluate, Evaluation};
-use crate::nominal::{render_and_score_nominal, NominalScores};
+use crate::nominal::{render_and_score_nominal_in, NominalScores};
 use anyhow::Result;
 use scenes::{check_scene, sample_angles, Scene, ViewKind};
 use serde::{Deserialize, Serialize};
@@ -72,14 +72,23 @@ pub struct VerifyOptions {
 
 /// The hero pictures' noise target in `mia verify` (relative standard error of a pixel's
 /// luminance): the picture people look at. At 0.1 the demo design's hero views take about 18
-/// path samples per pixel instead of 6 at the other views' 0.25 (measured, PERFORMANCE.md).
+/// path samples per pixel (measured, PERFORMANCE.md).
 pub const HERO_NOISE_TARGET: f32 = 0.1;
 
+/// The direct and mirror pictures' noise target in `mia verify`. Their metrics come from the
+/// geometry pass, so the pictures only show what was scored (the silhouette, its colours and
+/// shading) and the hero view is the one to look at: at 0.5 the demo design's direct and
+/// mirror views take about 4.4 path samples per pixel instead of 7.7 at
+/// [`pathtracer::AdaptiveSampling`]'s default 0.25, a fifth less CPU for the whole command
+/// with every metric bit-identical (PERFORMANCE.md, "Session 8").
+pub const PICTURE_NOISE_TARGET: f32 = 0.5;
+
 /// `mia verify`'s default adaptive sampling: [`pathtracer::AdaptiveSampling`]'s defaults
-/// (metrics from the geometry pass, pictures to a relative noise of 0.25), the hero view to
-/// [`HERO_NOISE_TARGET`].
+/// (metrics from the geometry pass) with the direct and mirror pictures to
+/// [`PICTURE_NOISE_TARGET`] and the hero view to [`HERO_NOISE_TARGET`].
 pub fn verify_adaptive() -> pathtracer::AdaptiveSampling {
     pathtracer::AdaptiveSampling {
+        noise_target: PICTURE_NOISE_TARGET,
         hero_noise_target: Some(HERO_NOISE_TARGET),
         ..Default::default()
     }
@@ -155,17 +164,27 @@ pub fn verify(
     settings.fit = opts.fit;
     settings.sampling = opts.sampling;
     let render_dir = opts.out_dir.join("renders");
-    let summary = pathtracer::render_scene_with_source(
-        scene,
-        &mesh,
-        Some(mesh_path),
-        &angles,
-        &[ViewKind::Direct, ViewKind::Mirror, ViewKind::Hero],
-        &settings,
-        &render_dir,
-        opts.progress,
-    )
-    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    // One world for the sampled angles and the nominal view. Its BVH build is serial, so
+    // the print checks (serial too, and the mesh's alone) run beside it on the other core.
+    let (world, print) = std::thread::scope(|s| {
+        let print = s.spawn(|| crate::print_check::print_check(scene, &mesh, &opts.print));
+        let world = pathtracer::SceneWorld::build(scene, &mesh, Some(mesh_path), &settings);
+        let print = print
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (world, print)
+    });
+    let world = world.map_err(|e| anyhow::anyhow!("{e}"))?;
+    let summary = world
+        .render_scene(
+            scene,
+            &angles,
+            &[ViewKind::Direct, ViewKind::Mirror, ViewKind::Hero],
+            &settings,
+            &render_dir,
+            opts.progress,
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
     // Evaluate the mesh as rendered (after --fit the renders show the fitted mesh).
     let eval_mesh = if opts.fit {
         let fitted = pathtracer::fit_mesh(&mesh, &scene.object);
@@ -190,10 +209,10 @@ pub fn verify(
         a.radiance_min_spp = 0;
     }
     let t_nominal = std::time::Instant::now();
-    let nominal = render_and_score_nominal(
+    let nominal = render_and_score_nominal_in(
+        &world,
         scene,
-        &mesh,
-        &eval_mesh,
+        mesh.colours.is_some(),
         &nominal_settings,
         &opts.out_dir.join("nominal"),
         (front, mirror),
@@ -286,7 +305,6 @@ pub fn verify(
     let pass = verdicts.iter().all(|v| v.grade != "poor");
     let mut warnings = summary.warnings.clone();
     warnings.extend(checks.warnings.iter().map(|w| w.message.clone()));
-    let print = crate::print_check::print_check(scene, &mesh, &opts.print);
     let report = VerifyReport {
         evaluation,
         nominal,
