@@ -37,30 +37,42 @@ pub struct CheckpointHeader {
     pub optimize_seconds: f64,
 }
 
-fn push(out: &mut Vec<u8>, data: &[f32]) {
-    for v in data {
-        out.extend_from_slice(&v.to_le_bytes());
+/// Bytes converted at a time when streaming an array (the checkpoint is never held whole in
+/// memory: at 256³ its arrays are 805 MB).
+const STREAM_CHUNK: usize = 1 << 14;
+
+/// Writes `data` as little-endian f32, `STREAM_CHUNK` values at a time.
+fn write_f32s(w: &mut dyn Write, data: &[f32]) -> std::io::Result<()> {
+    let mut buf = Vec::with_capacity(4 * STREAM_CHUNK);
+    for part in data.chunks(STREAM_CHUNK) {
+        buf.clear();
+        for v in part {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+        w.write_all(&buf)?;
     }
+    Ok(())
 }
 
 pub fn save(path: &Path, header: &CheckpointHeader, state: &OptimState) -> Result<(), DesignError> {
     let json = serde_json::to_vec(header).map_err(DesignError::Json)?;
-    let mut body = Vec::new();
-    push(&mut body, &state.field.logits);
-    for c in &state.field.colours {
-        push(&mut body, c.as_flattened());
-    }
-    push(&mut body, &state.adam_logits.m);
-    push(&mut body, &state.adam_logits.v);
-    for a in &state.adam_colours {
-        push(&mut body, &a.m);
-        push(&mut body, &a.v);
-    }
+    // The arrays are streamed, not gathered into one buffer first (that buffer was the peak
+    // of a 256³ design's memory).
     scenes::atomic::write_with(path, |w: &mut dyn Write| {
         w.write_all(MAGIC)?;
         w.write_all(&(json.len() as u64).to_le_bytes())?;
         w.write_all(&json)?;
-        w.write_all(&body)
+        write_f32s(w, &state.field.logits)?;
+        for c in &state.field.colours {
+            write_f32s(w, c.as_flattened())?;
+        }
+        write_f32s(w, &state.adam_logits.m)?;
+        write_f32s(w, &state.adam_logits.v)?;
+        for a in &state.adam_colours {
+            write_f32s(w, &a.m)?;
+            write_f32s(w, &a.v)?;
+        }
+        Ok(())
     })
     .map_err(|e| DesignError::io(path, e))
 }
@@ -187,4 +199,23 @@ pub fn load_with<F: FnOnce(&CheckpointHeader) -> DesignField>(
         pac: header.pac.clone(),
     };
     Ok((header, state))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn streamed_arrays_are_the_little_endian_values_in_order() {
+        // Longer than one chunk and not a multiple of it, with values whose bytes differ.
+        let data: Vec<f32> = (0..2 * STREAM_CHUNK + 77)
+            .map(|i| (i as f32 * 0.37).sin() * 1e3 + i as f32)
+            .collect();
+        let mut out = Vec::new();
+        write_f32s(&mut out, &data).unwrap();
+        assert_eq!(out.len(), 4 * data.len());
+        for (i, v) in data.iter().enumerate() {
+            assert_eq!(out[4 * i..4 * i + 4], v.to_le_bytes(), "{i}");
+        }
+    }
 }
