@@ -101,7 +101,7 @@ fn loss(
         for (r, rec) in records.iter().enumerate() {
             backward(rec, pg[r].alpha, pg[r].colour, |pos, d, c| {
                 GradBuckets::file(
-                    buckets.slab_z(),
+                    buckets.slab_shift(),
                     geom.n,
                     &mut buckets.chunks[0],
                     PointGrad {

@@ -10,7 +10,10 @@ use super::raymarcher::stencil;
 use crate::grid::GridGeometry;
 use rayon::prelude::*;
 
-/// Number of z-slabs the scatter runs over (fixed, so the summation order never changes).
+/// About this many z-slabs the scatter runs over. Each voxel receives its contributions in
+/// (chunk, point) order whatever the slabs are (a point is filed in the bucket of every slab
+/// its stencil touches, in the order the backward pass emits them), so the slab size affects
+/// only the parallel split, never the sums.
 const SLABS: usize = 16;
 
 /// One point's gradients.
@@ -26,6 +29,9 @@ pub struct PointGrad {
 #[derive(Debug, Default)]
 pub struct GradBuckets {
     slab_z: usize,
+    /// `slab_z = 1 << slab_shift`: every point is filed, so its slab is a shift, not two
+    /// integer divisions.
+    slab_shift: u32,
     slabs: usize,
     /// `chunks[c][s]`: points of chunk `c` whose stencil touches slab `s`.
     pub chunks: Vec<Vec<Vec<PointGrad>>>,
@@ -33,9 +39,10 @@ pub struct GradBuckets {
 
 impl GradBuckets {
     pub fn new(n: usize) -> GradBuckets {
-        let slab_z = n.div_ceil(SLABS).max(1);
+        let slab_z = n.div_ceil(SLABS).max(1).next_power_of_two();
         GradBuckets {
             slab_z,
+            slab_shift: slab_z.trailing_zeros(),
             slabs: n.div_ceil(slab_z),
             chunks: Vec::new(),
         }
@@ -53,13 +60,14 @@ impl GradBuckets {
         }
     }
 
-    /// Files a point in the bucket of every slab its stencil touches.
+    /// Files a point in the bucket of every slab its stencil touches (`slab_shift` from
+    /// [`GradBuckets::slab_shift`]).
     #[inline]
-    pub fn file(slab_z: usize, n: usize, bucket: &mut [Vec<PointGrad>], g: PointGrad) {
+    pub fn file(slab_shift: u32, n: usize, bucket: &mut [Vec<PointGrad>], g: PointGrad) {
         let z = g.pos[2].clamp(0.0, (n - 1) as f32);
         let z0 = (z as usize).min(n.saturating_sub(2));
-        let s0 = z0 / slab_z;
-        let s1 = (z0 + 1) / slab_z;
+        let s0 = z0 >> slab_shift;
+        let s1 = (z0 + 1) >> slab_shift;
         bucket[s0].push(g);
         if s1 != s0 {
             bucket[s1].push(g);
@@ -68,6 +76,10 @@ impl GradBuckets {
 
     pub fn slab_z(&self) -> usize {
         self.slab_z
+    }
+
+    pub fn slab_shift(&self) -> u32 {
+        self.slab_shift
     }
 
     /// Adds every filed point to `density` (when `with_density`) and the colour fields (when
@@ -102,15 +114,17 @@ impl GradBuckets {
             .enumerate()
             .for_each(|(s, (dens, cols))| {
                 let lo = s * slab_len;
-                let hi = lo + dens.len();
+                let (z_lo, z_hi) = (s * self.slab_z, s * self.slab_z + dens.len() / plane);
                 for chunk in &self.chunks[..used_chunks] {
                     for g in &chunk[s] {
                         let st = stencil(geom, g.pos);
-                        for j in 0..8 {
+                        // Corners 0–3 lie on plane base z, 4–7 on the next: which of the two
+                        // planes this slab holds (one test per plane, not per corner).
+                        let z0 = st.base[2];
+                        let first = if (z_lo..z_hi).contains(&z0) { 0 } else { 4 };
+                        let last = if (z_lo..z_hi).contains(&(z0 + 1)) { 8 } else { 4 };
+                        for j in first..last {
                             let idx = st.index[j];
-                            if idx < lo || idx >= hi {
-                                continue;
-                            }
                             let w = st.weight[j];
                             if with_density {
                                 dens[idx - lo] += g.density * w;
@@ -133,37 +147,50 @@ mod tests {
     use super::*;
     use glam::Vec3;
 
+    /// The slabs only split the work: every voxel's sum is the one a single thread adding
+    /// every point in (chunk, point) order gets, bit for bit, whatever the grid size (and so
+    /// the slab size and count).
     #[test]
-    fn scatter_equals_direct_accumulation() {
-        let geom = GridGeometry {
-            n: 37,
-            min: Vec3::ZERO,
-            voxel: 1.0,
-        };
-        let mut b = GradBuckets::new(geom.n);
-        b.prepare(3);
-        let mut direct = vec![0.0f32; geom.len()];
-        for c in 0..3 {
-            for k in 0..500 {
-                let f = (k * 31 + c * 7) as f32;
-                let pos = [(f * 0.37) % 36.0, (f * 0.73) % 36.0, (f * 0.11) % 36.0];
-                let g = PointGrad {
-                    pos,
-                    density: 1.0 + (k % 5) as f32,
-                    colour: [0.0; 3],
-                    field: 0,
-                };
-                let st = stencil(&geom, pos);
-                for j in 0..8 {
-                    direct[st.index[j]] += g.density * st.weight[j];
+    fn scatter_equals_direct_accumulation_bit_for_bit() {
+        for n in [37, 64, 100] {
+            let geom = GridGeometry {
+                n,
+                min: Vec3::ZERO,
+                voxel: 1.0,
+            };
+            let hi = (n - 1) as f32;
+            let mut b = GradBuckets::new(geom.n);
+            b.prepare(3);
+            let mut direct = vec![0.0f32; geom.len()];
+            let mut direct_colour = vec![vec![[0.0f32; 3]; geom.len()]; 2];
+            for c in 0..3 {
+                for k in 0..2000 {
+                    let f = (k * 31 + c * 7) as f32;
+                    let pos = [(f * 0.37) % hi, (f * 0.73) % hi, (f * 0.113) % hi];
+                    let g = PointGrad {
+                        pos,
+                        density: 1.0 + (k % 5) as f32 * 0.1,
+                        colour: [0.3 + (k % 3) as f32 * 0.01, -0.2, 0.7],
+                        field: (k % 2) as u8,
+                    };
+                    let st = stencil(&geom, pos);
+                    for j in 0..8 {
+                        let w = st.weight[j];
+                        direct[st.index[j]] += g.density * w;
+                        let d = &mut direct_colour[g.field as usize][st.index[j]];
+                        for ch in 0..3 {
+                            d[ch] += g.colour[ch] * w;
+                        }
+                    }
+                    GradBuckets::file(b.slab_shift(), geom.n, &mut b.chunks[c], g);
                 }
-                GradBuckets::file(b.slab_z(), geom.n, &mut b.chunks[c], g);
             }
-        }
-        let mut dens = vec![0.0f32; geom.len()];
-        b.scatter(&geom, 3, &mut dens, &mut [], true, false);
-        for i in 0..geom.len() {
-            assert!((dens[i] - direct[i]).abs() < 1e-3, "{i}");
+            let mut dens = vec![0.0f32; geom.len()];
+            let mut cols = vec![vec![[0.0f32; 3]; geom.len()]; 2];
+            b.scatter(&geom, 3, &mut dens, &mut cols, true, true);
+            assert!(dens == direct, "grid {n}: density");
+            assert!(cols == direct_colour, "grid {n}: colours");
+            assert!(direct.iter().filter(|&&v| v != 0.0).count() > 1000);
         }
     }
 }

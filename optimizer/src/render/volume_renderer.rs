@@ -94,7 +94,7 @@ impl VolumeRenderer {
     pub fn backward(&mut self, n: usize, pgrads: &[PixelGrad], dual: bool) {
         let nchunks = self.chunks.len();
         self.buckets.prepare(nchunks);
-        let slab_z = self.buckets.slab_z();
+        let slab_shift = self.buckets.slab_shift();
         self.buckets.chunks[..nchunks]
             .par_iter_mut()
             .zip(self.records[..nchunks].par_iter())
@@ -108,7 +108,7 @@ impl VolumeRenderer {
                     if g.alpha != 0.0 || g.colour != [0.0; 3] {
                         backward(&rec.points[start..end], g.alpha, g.colour, |pos, gd, gc| {
                             GradBuckets::file(
-                                slab_z,
+                                slab_shift,
                                 n,
                                 bucket,
                                 PointGrad {
