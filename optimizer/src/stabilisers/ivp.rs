@@ -137,38 +137,64 @@ pub fn interior_mask(geom: &GridGeometry, occ: &[f32], cfg: &IvpConfig, out: &mu
 
 /// Marks as occupied (1) every empty voxel not 6-connected through empty voxels to the
 /// grid's border.
+///
+/// The voxels reached from the border are a set, whatever order the fill visits them in. The
+/// stack holds each voxel's coordinates packed in one word, so the fill computes no index
+/// divisions (three per voxel were most of its time: it visits every outside voxel).
 fn fill_cavities(geom: &GridGeometry, solid: &mut [u8]) {
     const OUTSIDE: u8 = 2;
+    const BITS: u32 = 21;
     let n = geom.n;
-    let mut stack: Vec<usize> = Vec::new();
-    for i in 0..geom.len() {
-        let c = geom.coords(i);
-        if solid[i] == 0 && c.iter().any(|&v| v == 0 || v + 1 == n) {
-            solid[i] = OUTSIDE;
-            stack.push(i);
-        }
-    }
-    let p = n * n;
-    while let Some(i) = stack.pop() {
-        let c = geom.coords(i);
-        let nb = [
-            (c[0] > 0).then(|| i - 1),
-            (c[0] + 1 < n).then(|| i + 1),
-            (c[1] > 0).then(|| i - n),
-            (c[1] + 1 < n).then(|| i + n),
-            (c[2] > 0).then(|| i - p),
-            (c[2] + 1 < n).then(|| i + p),
-        ];
-        for j in nb.into_iter().flatten() {
-            if solid[j] == 0 {
-                solid[j] = OUTSIDE;
-                stack.push(j);
+    debug_assert!(n < 1 << BITS);
+    let pack = |x: usize, y: usize, z: usize| (x | (y << BITS) | (z << (2 * BITS))) as u64;
+    let mask = (1usize << BITS) - 1;
+    let mut stack: Vec<u64> = Vec::new();
+    for z in 0..n {
+        for y in 0..n {
+            let row = (z * n + y) * n;
+            let edge_row = z == 0 || y == 0 || z + 1 == n || y + 1 == n;
+            for x in 0..n {
+                let i = row + x;
+                if solid[i] == 0 && (edge_row || x == 0 || x + 1 == n) {
+                    solid[i] = OUTSIDE;
+                    stack.push(pack(x, y, z));
+                }
             }
         }
     }
-    for v in solid.iter_mut() {
-        *v = (*v != OUTSIDE) as u8;
+    let p = n * n;
+    while let Some(c) = stack.pop() {
+        let c = c as usize;
+        let (x, y, z) = (c & mask, (c >> BITS) & mask, c >> (2 * BITS));
+        let i = (z * n + y) * n + x;
+        let mut visit = |j: usize, x: usize, y: usize, z: usize| {
+            if solid[j] == 0 {
+                solid[j] = OUTSIDE;
+                stack.push(pack(x, y, z));
+            }
+        };
+        if x > 0 {
+            visit(i - 1, x - 1, y, z);
+        }
+        if x + 1 < n {
+            visit(i + 1, x + 1, y, z);
+        }
+        if y > 0 {
+            visit(i - n, x, y - 1, z);
+        }
+        if y + 1 < n {
+            visit(i + n, x, y + 1, z);
+        }
+        if z > 0 {
+            visit(i - p, x, y, z - 1);
+        }
+        if z + 1 < n {
+            visit(i + p, x, y, z + 1);
+        }
     }
+    solid
+        .par_iter_mut()
+        .for_each(|v| *v = (*v != OUTSIDE) as u8);
 }
 
 /// The hard floor (`floor` mode; otherwise nothing): raises the logit of every internal voxel
@@ -337,5 +363,73 @@ mod tests {
         );
         assert!((l - 0.1 * 0.01).abs() < 1e-6);
         assert!(g[geom.index(5, 5, 5)] < 0.0 && g[geom.index(2, 2, 2)] == 0.0);
+    }
+
+    /// The fill as it was: a stack of indices, coordinates by division.
+    fn fill_reference(geom: &GridGeometry, solid: &mut [u8]) {
+        let n = geom.n;
+        let mut stack: Vec<usize> = Vec::new();
+        for i in 0..geom.len() {
+            let c = geom.coords(i);
+            if solid[i] == 0 && c.iter().any(|&v| v == 0 || v + 1 == n) {
+                solid[i] = 2;
+                stack.push(i);
+            }
+        }
+        while let Some(i) = stack.pop() {
+            let c = geom.coords(i);
+            let nb = [
+                (c[0] > 0).then(|| i - 1),
+                (c[0] + 1 < n).then(|| i + 1),
+                (c[1] > 0).then(|| i - n),
+                (c[1] + 1 < n).then(|| i + n),
+                (c[2] > 0).then(|| i - n * n),
+                (c[2] + 1 < n).then(|| i + n * n),
+            ];
+            for j in nb.into_iter().flatten() {
+                if solid[j] == 0 {
+                    solid[j] = 2;
+                    stack.push(j);
+                }
+            }
+        }
+        for v in solid.iter_mut() {
+            *v = (*v != 2) as u8;
+        }
+    }
+
+    #[test]
+    fn cavity_fill_matches_the_index_stack_fill() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
+        let mut filled = 0;
+        for n in [1, 2, 3, 17, 30] {
+            let geom = GridGeometry {
+                n,
+                min: Vec3::ZERO,
+                voxel: 1.0,
+            };
+            // Random solids near the percolation threshold (many enclosed pockets), and a
+            // hollow shell (one large cavity).
+            for share in [0.55f32, 0.7, 2.0] {
+                let solid: Vec<u8> = (0..geom.len())
+                    .map(|i| {
+                        if share > 1.0 {
+                            let c = geom.coords(i);
+                            let m = c.iter().map(|&v| v.min(n - 1 - v)).min().unwrap();
+                            (m == 2) as u8
+                        } else {
+                            (rng.random::<f32>() < share) as u8
+                        }
+                    })
+                    .collect();
+                let (mut a, mut b) = (solid.clone(), solid.clone());
+                fill_cavities(&geom, &mut a);
+                fill_reference(&geom, &mut b);
+                assert_eq!(a, b, "grid {n}, share {share}");
+                filled += a.iter().zip(&solid).filter(|(x, y)| x != y).count();
+            }
+        }
+        assert!(filled > 100, "{filled}");
     }
 }
