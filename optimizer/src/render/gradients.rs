@@ -122,7 +122,11 @@ impl GradBuckets {
                         // planes this slab holds (one test per plane, not per corner).
                         let z0 = st.base[2];
                         let first = if (z_lo..z_hi).contains(&z0) { 0 } else { 4 };
-                        let last = if (z_lo..z_hi).contains(&(z0 + 1)) { 8 } else { 4 };
+                        let last = if (z_lo..z_hi).contains(&(z0 + 1)) {
+                            8
+                        } else {
+                            4
+                        };
                         for j in first..last {
                             let idx = st.index[j];
                             let w = st.weight[j];
