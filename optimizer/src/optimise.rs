@@ -529,7 +529,7 @@ fn density_step(
         && (it.is_multiple_of(cfg.ivp.update_every) || ws.interior.len() != geom.len())
     {
         interior_mask(&geom, &ws.occ, &cfg.ivp, &mut ws.interior);
-        ws.interior_count = ws.interior.iter().filter(|&&b| b).count();
+        ws.interior_count = ws.interior.par_iter().filter(|&&b| b).count();
     }
     let interior: &[bool] = if cfg.ivp.enabled { &ws.interior } else { &[] };
     let r = &cfg.regularisers;

@@ -132,7 +132,7 @@ pub fn interior_mask(geom: &GridGeometry, occ: &[f32], cfg: &IvpConfig, out: &mu
     erode(&b, &mut a, 1);
     erode(&a, &mut b, 2);
     out.clear();
-    out.extend(b.iter().map(|&v| v == 1));
+    out.par_extend(b.par_iter().map(|&v| v == 1));
 }
 
 /// Marks as occupied (1) every empty voxel not 6-connected through empty voxels to the
