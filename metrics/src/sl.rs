@@ -36,7 +36,6 @@ use glam::DVec3;
 use rayon::prelude::*;
 use scenes::TriangleMesh;
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 
 /// The scale of SL as a fraction of the design cube's side (`object.extent`).
 pub const SL_RADIUS_FRACTION: f64 = 1.0 / 64.0;
@@ -115,13 +114,6 @@ fn subdivision(f: &Face, spacing: f64) -> usize {
     ((longest / spacing).ceil() as usize).clamp(1, MAX_SUBDIVISION)
 }
 
-type Cell = (i64, i64, i64);
-
-fn cell_of(p: DVec3, size: f64) -> Cell {
-    let c = (p / size).floor();
-    (c.x as i64, c.y as i64, c.z as i64)
-}
-
 /// SL with a topology the caller already built (printability builds one too).
 pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> SmoothLevel {
     let r = cfg.radius;
@@ -171,19 +163,20 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
     if !(r > 0.0 && r.is_finite()) {
         return out;
     }
-    // Samples in a hash grid of cell size r: (position, face).
-    let mut grid: HashMap<Cell, Vec<(DVec3, u32)>> = HashMap::new();
+    // Samples per face, face after face: face `f`'s are `samples[sample_start[f]..sample_start[f + 1]]`.
+    let mut sample_start = Vec::with_capacity(faces.len() + 1);
+    let mut samples: Vec<DVec3> = Vec::new();
     let mut sample_area = vec![0.0f64; faces.len()];
     for (fi, f) in faces.iter().enumerate() {
+        sample_start.push(samples.len());
         if f.normal.is_none() {
             continue;
         }
         let k = subdivision(f, SAMPLE_SPACING * r);
         sample_area[fi] = f.area / (k * k) as f64;
-        for s in lattice(&f.p, k) {
-            grid.entry(cell_of(s, r)).or_default().push((s, fi as u32));
-        }
+        samples.extend(lattice(&f.p, k));
     }
+    sample_start.push(samples.len());
     // Centres: (face, position, weight).
     let centres: Vec<(u32, DVec3, f64)> = faces
         .iter()
@@ -224,23 +217,27 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
                         }
                     }
                 }
-                let (cx, cy, cz) = cell_of(c, r);
+                // The samples within r of c on the reached faces: all of a face whose bounding
+                // sphere lies inside the ball, else one by one. Faces are summed in the
+                // order the search reached them, so the result does not depend on threads.
                 let (mut sum, mut area) = (DVec3::ZERO, 0.0f64);
-                for dx in -1..=1 {
-                    for dy in -1..=1 {
-                        for dz in -1..=1 {
-                            let Some(cell) = grid.get(&(cx + dx, cy + dy, cz + dz)) else {
-                                continue;
-                            };
-                            for &(s, f) in cell {
-                                if stamp[f as usize] == id && (s - c).length_squared() <= r2 {
-                                    let f = f as usize;
-                                    let a = sample_area[f];
-                                    sum += a * faces[f].normal.unwrap_or(DVec3::ZERO);
-                                    area += a;
-                                }
-                            }
-                        }
+                for &f in queue.iter() {
+                    let f = f as usize;
+                    let Some(normal) = faces[f].normal else {
+                        continue;
+                    };
+                    let own = &samples[sample_start[f]..sample_start[f + 1]];
+                    let inside = if (faces[f].centre - c).length() + faces[f].reach <= r {
+                        own.len()
+                    } else {
+                        own.iter()
+                            .filter(|s| (**s - c).length_squared() <= r2)
+                            .count()
+                    };
+                    if inside > 0 {
+                        let a = inside as f64 * sample_area[f];
+                        sum += a * normal;
+                        area += a;
                     }
                 }
                 if area > 0.0 {
