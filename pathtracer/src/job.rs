@@ -93,6 +93,16 @@ pub struct SceneWorld {
     build_seconds: f64,
 }
 
+/// The settings' problems, all of them, as one error.
+fn check_settings(settings: &RenderSettings) -> Result<(), RenderError> {
+    let problems = settings.validate();
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(RenderError::InvalidSettings(problems.join("; ")))
+    }
+}
+
 impl SceneWorld {
     /// Validates the settings and the mesh (errors name `mesh_path`), fits the mesh when
     /// `settings.fit` is set, and builds the world.
@@ -103,10 +113,7 @@ impl SceneWorld {
         settings: &RenderSettings,
     ) -> Result<SceneWorld, RenderError> {
         let mesh_name = mesh_path.map_or_else(|| PathBuf::from("<mesh>"), Path::to_path_buf);
-        let problems = settings.validate();
-        if !problems.is_empty() {
-            return Err(RenderError::InvalidSettings(problems.join("; ")));
-        }
+        check_settings(settings)?;
         mesh.validate().map_err(|defect| RenderError::InvalidMesh {
             path: mesh_name.clone(),
             message: defect.to_string(),
@@ -144,10 +151,7 @@ impl SceneWorld {
         out_dir: &Path,
         progress: bool,
     ) -> Result<RenderSummary, RenderError> {
-        let problems = settings.validate();
-        if !problems.is_empty() {
-            return Err(RenderError::InvalidSettings(problems.join("; ")));
-        }
+        check_settings(settings)?;
         if settings.world_options() != self.options || settings.fit != self.fit {
             return Err(RenderError::InvalidSettings(
                 "the world was built with another mirror coating, object colour, ray offset or fit"
