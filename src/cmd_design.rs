@@ -201,12 +201,12 @@ pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
             summary.peak_rss_bytes as f64 / 1e6
         );
         println!(
-            "design-time IoU: direct {:.4}, mirror {:.4}; colour error: direct {:.4}, mirror {:.4}",
+            "design-time (voxels, the field's colours) IoU: direct {:.4}, mirror {:.4}; colour error: direct {:.4}, mirror {:.4}",
             summary.iou[0], summary.iou[1], summary.colour_error[0], summary.colour_error[1]
         );
         println!(
-            "printed mesh (as `mia eval` measures it) at the nominal view: IoU direct {:.4}, mirror {:.4}",
-            summary.mesh_iou[0], summary.mesh_iou[1]
+            "printed mesh (as `mia eval` measures it) at the nominal view: IoU direct {:.4}, mirror {:.4}; colour error: direct {:.4}, mirror {:.4}",
+            summary.mesh_iou[0], summary.mesh_iou[1], summary.mesh_colour_error[0], summary.mesh_colour_error[1]
         );
         if let Some(r) = &summary.robust_range {
             let span = |s: Option<[f32; 2]>| {

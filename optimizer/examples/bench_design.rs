@@ -84,7 +84,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let m = s.mesh.unwrap();
         println!(
             "run {r}: wall {wall:.2} s (targets {:.2}, optimize {:.2}, mesh {:.2}), peak RSS {:.0} MB, \
-             IoU direct {:.4} mirror {:.4} (printed mesh {:.4}/{:.4}), colour error {:.4}/{:.4}, mesh {} v {} t, {} component(s), watertight {}",
+             IoU direct {:.4} mirror {:.4} (printed mesh {:.4}/{:.4}), colour error {:.4}/{:.4} (printed mesh {:.4}/{:.4}), mesh {} v {} t, {} component(s), watertight {}",
             s.timings.targets,
             s.timings.optimize,
             s.timings.mesh,
@@ -95,6 +95,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             s.mesh_iou[1],
             s.colour_error[0],
             s.colour_error[1],
+            s.mesh_colour_error[0],
+            s.mesh_colour_error[1],
             m.vertices,
             m.triangles,
             m.components,

@@ -220,6 +220,15 @@ pub struct ScheduleConfig {
     /// No coarse stage when the coarse grid would have fewer voxels a side than this
     /// (default 48: a 64³ design stays on one grid, as 32³ cost its demo 0.004 SS).
     pub coarse_min_grid: usize,
+    /// End the run where SCD's colour-only stage would begin when nothing printed uses what
+    /// that stage optimises: the field's colours, which the printed mesh replaces by the
+    /// pictures' (`[mesh] colour_from_views` with `colour_fill_unseen`). The density is frozen
+    /// in that stage, and the PAC passes scheduled in it (which depend on the density only)
+    /// still run, so the printed shape is the same to the bit; the field's colours
+    /// (`colour.npy`, the previews, the design-time colour error) are then the joint
+    /// stage's. Default true: at 128³ the colour stage was about a third of the run's time
+    /// (PERFORMANCE.md).
+    pub skip_unused_colour_stage: bool,
 }
 
 impl Default for ScheduleConfig {
@@ -256,6 +265,7 @@ impl Default for ScheduleConfig {
             coarse_until: 0.5,
             coarse_divisor: 2,
             coarse_min_grid: 48,
+            skip_unused_colour_stage: true,
         }
     }
 }

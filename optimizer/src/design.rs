@@ -2,6 +2,7 @@
 //! initialise (or resume) the field, optimise (or build the visual hull), the final PAC and
 //! colours, the printed mesh, the design-time metrics, write the outputs.
 
+use crate::adam::Adam;
 use crate::baselines::{optimise_sar, projection_colours, shadow_art, visual_hull, SaReport};
 use crate::coarse::{coarse_plan, upsample_state};
 use crate::config::{DesignConfig, Method};
@@ -11,7 +12,7 @@ use crate::grid::GridGeometry;
 use crate::io::checkpoint::{self, CheckpointHeader};
 use crate::io::{design_json, write_design_json, write_outputs, DesignRecord, Timings};
 use crate::mesh::{printed_mesh, MeshConfig, MeshStats, MeshTargets, RobustRange};
-use crate::optimise::{optimise_until, run_pac, OptimState, Problem};
+use crate::optimise::{optimise_until, run_end, run_pac, skip_to_end, OptimState, Problem};
 use crate::render::{mask_metrics, render_view, DesignView, Pixel, Volume};
 use crate::schedule::final_params;
 use crate::stabilisers::{drop_small_solids, ViewTargets};
@@ -42,6 +43,9 @@ pub struct DesignSummary {
     /// IoU of the printed mesh, direct then mirror, at the nominal angle and the scene's
     /// image size (what `mia eval` measures on the path-traced mesh there).
     pub mesh_iou: [f32; 2],
+    /// CS of the printed mesh's colours, direct then mirror, at the nominal angle and the
+    /// scene's image size (what `mia eval` measures on the path-traced albedo there).
+    pub mesh_colour_error: [f32; 2],
     /// The printed mesh's IoU over the scene's viewing range (`[mesh] range_*`).
     pub robust_range: Option<RobustRange>,
     pub mesh: Option<MeshStats>,
@@ -185,6 +189,7 @@ pub fn run_design_resumable(
                 iou: [0.0; 2],
                 colour_error: [0.0; 2],
                 mesh_iou: [0.0; 2],
+                mesh_colour_error: [0.0; 2],
                 robust_range: None,
                 mesh: None,
                 timings: Timings {
@@ -198,6 +203,17 @@ pub fn run_design_resumable(
             });
         }
         let grids = final_grids(&problem, &mut st);
+        // The grids are all the rest needs of the field and the optimiser (design.json
+        // reports the log and PAC): free the logits, colours and Adam's moments (49 bytes a
+        // voxel, 0.8 GB at 256³) before the mesh step.
+        st.field = DesignField {
+            geom: st.field.geom,
+            logits: Vec::new(),
+            colours: Vec::new(),
+            region: Vec::new(),
+        };
+        st.adam_logits = Adam::new(0);
+        st.adam_colours = Vec::new();
         (grids, Some(st), prior)
     };
     let FinalGrids {
@@ -231,14 +247,27 @@ pub fn run_design_resumable(
         cfg.mesh.fidelity_tolerance,
     ));
 
+    // The previews show the printed mesh as the verifier's albedo sees it, at the nominal
+    // view and the scene's image size.
+    let previews = mesh.albedo.each_ref().map(|view| {
+        view.iter()
+            .map(|a| match a {
+                Some(c) => Pixel {
+                    alpha: 1.0,
+                    colour: *c,
+                },
+                None => Pixel::default(),
+            })
+            .collect::<Vec<_>>()
+    });
     write_outputs(
         out_dir,
         &mesh.mesh,
         &problem.geom,
         &occupancy,
         &colour,
-        &m.renders,
-        targets,
+        &previews,
+        against.targets,
     )?;
     let timings = Timings {
         targets: time_targets,
@@ -281,6 +310,7 @@ pub fn run_design_resumable(
         iou: [m.metrics[0].0, m.metrics[1].0],
         colour_error: [m.metrics[0].1, m.metrics[1].1],
         mesh_iou: mesh.iou,
+        mesh_colour_error: mesh.colour_error,
         robust_range: Some(mesh.range.clone()),
         mesh: Some(mesh.stats),
         timings,
@@ -609,9 +639,14 @@ fn run_optimisation(
         }
         st = upsample_state(st, fine.clone());
     }
-    let completed = optimise_until(run.problem, &mut st, cfg.iters, started_at, &bar, |s| {
+    let end = run_end(cfg, coarse.map_or(0, |c| c.end));
+    let completed = optimise_until(run.problem, &mut st, end, started_at, &bar, |s| {
         run.checkpoint(s)
     })?;
+    if completed && st.next_iter < cfg.iters {
+        skip_to_end(run.problem, &mut st);
+        bar.set_position(st.next_iter as u64);
+    }
     bar.finish_and_clear();
     run.checkpoint(&st)?;
     Ok((st, completed))
@@ -647,8 +682,6 @@ fn final_grids(problem: &Problem, st: &mut OptimState) -> FinalGrids {
 
 /// The design-time renders and (IoU, colour error) per view at the nominal angle.
 struct DesignMetrics {
-    /// Renders of the printed solid (the previews).
-    renders: [Vec<Pixel>; 2],
     metrics: [(f32, f32); 2],
     soft_metrics: [(f32, f32); 2],
 }
@@ -686,7 +719,6 @@ fn design_metrics(
     let soft = render_both(density);
     let soft_metrics = [0, 1].map(|v| mask_metrics(&soft[v], &targets[v].mask, &targets[v].colour));
     DesignMetrics {
-        renders,
         metrics,
         soft_metrics,
     }

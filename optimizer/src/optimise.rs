@@ -24,7 +24,7 @@ use crate::schedule::{
     stage_plan,
 };
 use crate::stabilisers::{
-    interior_mask, pac, IvpPenalty, PacReport, PacScoring, StagePlan, ViewTargets,
+    interior_mask, pac, IvpPenalty, PacReport, PacScoring, Stage, StagePlan, ViewTargets,
 };
 use crate::sweep::{density_sweep, LogitState, SweepInputs};
 use indicatif::ProgressBar;
@@ -261,6 +261,46 @@ where
         }
     }
     Ok(true)
+}
+
+/// Where the run ends: `cfg.iters`, or the first iteration of SCD's colour-only stage when
+/// `[schedule] skip_unused_colour_stage` applies: the printed colours come from the pictures
+/// (`[mesh] colour_from_views` and `colour_fill_unseen`), so the only thing that stage moves,
+/// the field's colours, is not printed. `fine_from` is where the design grid's iterations
+/// begin (the coarse stage's end, or 0): a colour stage starting earlier is kept, so the
+/// skipped iterations' PAC passes run on the grid they were scheduled on.
+pub fn run_end(cfg: &DesignConfig, fine_from: usize) -> usize {
+    let s = &cfg.schedule;
+    if !(s.skip_unused_colour_stage && cfg.mesh.colour_from_views && cfg.mesh.colour_fill_unseen) {
+        return cfg.iters;
+    }
+    // The stages are in order (shape, joint, colour), so every iteration after the colour
+    // stage's first is in it too.
+    match (0..cfg.iters).find(|&it| stage_plan(cfg, it).stage == Stage::Colour) {
+        Some(start) if start >= fine_from => start,
+        _ => cfg.iters,
+    }
+}
+
+/// Completes a run that stopped at [`run_end`] before `cfg.iters`: the skipped iterations
+/// would move only the field's colours (the density is frozen in SCD's colour stage), so the
+/// density after them is what their scheduled PAC passes leave, and those run here in order.
+/// The colours stay as the last iteration run left them.
+pub fn skip_to_end(problem: &Problem, state: &mut OptimState) {
+    let cfg = problem.cfg;
+    let mut ws = Workspace::default();
+    for it in state.next_iter..cfg.iters {
+        debug_assert!(
+            !stage_plan(cfg, it).move_density,
+            "only a density-frozen stage is skipped"
+        );
+        if pac_due(cfg, it) {
+            let t0 = std::time::Instant::now();
+            scheduled_pac(problem, state, &mut ws, it);
+            phases::lap(Phase::Pac, t0);
+        }
+    }
+    state.next_iter = state.next_iter.max(cfg.iters);
 }
 
 /// The loss log's line for iteration `it`.

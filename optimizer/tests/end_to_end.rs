@@ -95,7 +95,10 @@ fn disk_and_star_at_32_cubed() {
     assert_eq!(j["inputs"]["front"]["sha256"].as_str().unwrap().len(), 64);
     assert!(j["timings_s"]["total"].as_f64().unwrap() > 0.0);
     assert!(j["peak_rss_bytes"].as_u64().unwrap() > 1_000_000);
-    assert_eq!(j["loss_log"].as_array().unwrap().len(), 81);
+    // Logged every 10 iterations up to the colour stage, which the printed colours (from
+    // the pictures) make unnecessary: iterations 0, 10, …, 550.
+    assert_eq!(j["colour_stage_skipped"]["from_iteration"], 560);
+    assert_eq!(j["loss_log"].as_array().unwrap().len(), 56);
     assert!(j["loss_log"][0]["bce"].as_f64().is_some() && j["loss_log"][0]["stage"] == "shape");
     assert!(
         (j["design_metrics"]["direct"]["iou"].as_f64().unwrap() - s.iou[0] as f64).abs() < 1e-6

@@ -58,7 +58,9 @@ pub struct DesignFacts {
     pub grid: u64,
     pub iters: u64,
     pub seed: u64,
-    /// Design-time SS (IoU) and CS per view from the optimizer's own renderer, and means.
+    /// Design-time SS (IoU) per view from the optimizer's own renderer, and means; CS the
+    /// same, or of the printed mesh's colours when those come from the pictures (see
+    /// [`design_facts`]).
     pub design_ss: Option<f64>,
     pub design_cs: Option<f64>,
     pub design_iou_direct: Option<f64>,
@@ -73,8 +75,14 @@ pub fn design_facts(json: &serde_json::Value) -> DesignFacts {
     let dm = &json["design_metrics"];
     let iou_d = f(&dm["direct"]["iou"]);
     let iou_m = f(&dm["mirror"]["iou"]);
-    let ce_d = f(&dm["direct"]["color_error"]);
-    let ce_m = f(&dm["mirror"]["color_error"]);
+    // When the printed colours come from the pictures (`[mesh] colour_from_views`), the
+    // field's colours are not what is printed: the design step's own figure for the printed
+    // colours is the mesh's (its albedo rasterised at the nominal view, as `mia eval` sees
+    // it); older designs, and designs printing the field's colours, report the field's.
+    let from_views = !json["mesh"]["colour_from_views"].is_null();
+    let mesh_ce = |v: &str| f(&dm["mesh"][v]["colour_error"]).filter(|_| from_views);
+    let ce_d = mesh_ce("direct").or_else(|| f(&dm["direct"]["color_error"]));
+    let ce_m = mesh_ce("mirror").or_else(|| f(&dm["mirror"]["color_error"]));
     let mean = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) => Some(0.5 * (a + b)),
         _ => None,

@@ -21,10 +21,13 @@
 //! - `mesh_vrml`: VRML 2.0 with per-vertex colours, written.
 //! - `silhouette`: which pixels of the direct or mirror view see a mesh (the tag AOVs, by
 //!   rasterisation).
+//! - `albedo`: the colour a view sees of a coloured mesh at each pixel (the albedo AOV, by
+//!   rasterisation with a depth buffer).
 //! - `visibility`: which vertices of a mesh a view sees, and through which pixel (a depth
 //!   buffer), for colouring the surface from the pictures.
 //! - [`atomic`]: write output files under a temporary name, then rename.
 
+mod albedo;
 mod angles;
 // A namespace: `scenes::atomic::write_bytes` says what kind of write it is.
 pub mod atomic;
@@ -45,6 +48,7 @@ mod validate;
 mod views;
 mod visibility;
 
+pub use albedo::mesh_albedo;
 pub use angles::{centre_angle, sample_angles, ViewerAngle};
 pub use camera::{Camera, CameraBasis, Projection, Ray};
 pub use checks::{check_angle, check_scene, AngleCheck, CheckReport, Warning};

@@ -2,10 +2,11 @@
 //! configuration, inputs and their hashes, timings, loss log, PAC reports, design-time
 //! metrics, mesh figures, the grid files' layout, warnings).
 
+use crate::coarse::coarse_plan;
 use crate::config::DesignConfig;
 use crate::grid::GridGeometry;
 use crate::mesh::PrintedMesh;
-use crate::optimise::OptimState;
+use crate::optimise::{run_end, OptimState};
 use crate::targets::Target;
 use scenes::Scene;
 use serde::Serialize;
@@ -72,11 +73,20 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
     let mesh_view = |v: usize| {
         serde_json::json!({
             "iou": printed.iou[v],
+            "colour_error": printed.colour_error[v],
             "voxel_iou": metrics[v].0,
             "gap": printed.iou[v] - metrics[v].0,
         })
     };
-    serde_json::json!({
+    // Where the run ended before `iters` (`[schedule] skip_unused_colour_stage`).
+    let colour_stage_skipped = r.state.and_then(|_| {
+        let end = run_end(cfg, coarse_plan(cfg).map_or(0, |c| c.end));
+        (end < cfg.iters).then(|| serde_json::json!({
+            "from_iteration": end,
+            "why": "the printed colours come from the pictures ([mesh] colour_from_views), so SCD's colour-only stage, which moves only the field's colours, was not run; its PAC passes were (the density is frozen in that stage), so the shape is the same; the field's colours, the previews and the design-time colour error are the joint stage's",
+        }))
+    });
+    let mut doc = serde_json::json!({
         "method": cfg.method.name(),
         "seed": cfg.seed,
         "grid": cfg.grid,
@@ -106,7 +116,7 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
                 "mirror": {"iou": soft_metrics[1].0, "color_error": soft_metrics[1].1},
             },
             "mesh": {
-                "rendered": "the printed mesh's tag masks at pixel centres (scenes::mesh_silhouette: mirror disk and blocked reflections included), at the scene's image size, targets loaded as mia eval loads them",
+                "rendered": "the printed mesh's tag masks at pixel centres (scenes::mesh_silhouette: mirror disk and blocked reflections included) and its albedo (scenes::mesh_albedo, the previews), at the scene's image size, targets loaded as mia eval loads them",
                 "image_size": [ew, eh],
                 "tolerance": cfg.mesh.fidelity_tolerance,
                 "direct": mesh_view(0),
@@ -165,7 +175,9 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
             "scd": cfg.scd.enabled,
         },
         "warnings": r.warnings,
-    })
+    });
+    doc["colour_stage_skipped"] = serde_json::to_value(colour_stage_skipped).unwrap_or_default();
+    doc
 }
 
 /// `path` made absolute against the working folder (as given when that fails).

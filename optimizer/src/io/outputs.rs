@@ -57,8 +57,8 @@ fn io(p: PathBuf, r: std::io::Result<()>) -> Result<(), DesignError> {
     r.map_err(|e| DesignError::io(p, e))
 }
 
-/// Writes the mesh, the grids and the previews (`renders`: the design-time renders of the
-/// direct and mirror views) into `out_dir`.
+/// Writes the mesh, the grids and the previews (`renders`: what the direct and mirror views
+/// see of the printed mesh, beside `targets`) into `out_dir`.
 pub fn write_outputs(
     out_dir: &Path,
     mesh: &TriangleMesh,

@@ -17,7 +17,7 @@ use crate::error::DesignError;
 use crate::grid::GridGeometry;
 use crate::phases::{lap, Phase};
 use crate::targets::Target;
-use scenes::{Scene, TriangleMesh, ViewerAngle};
+use scenes::{mesh_albedo, Scene, TriangleMesh, ViewKind, ViewerAngle};
 
 /// What the mesh is measured against: the scene's views at the nominal angle and the targets
 /// at the scene's image size, as `mia eval` loads them.
@@ -56,6 +56,12 @@ pub struct PrintedMesh {
     /// IoU of the printed mesh (after bake and decimation), direct then mirror, at the
     /// nominal angle against [`MeshTargets`].
     pub iou: [f32; 2],
+    /// What each view sees of the printed mesh's colours at the nominal angle, at the
+    /// targets' size (`scenes::mesh_albedo`, the path tracer's albedo AOV): the previews.
+    pub albedo: [Vec<Option<[f32; 3]>>; 2],
+    /// CS of [`Self::albedo`] against the targets (DESIGN.md §6, as `mia eval` computes it
+    /// on the path-traced albedo), direct then mirror; 0 where no pixel is in both masks.
+    pub colour_error: [f32; 2],
 }
 
 /// Chooses the extraction level (after growing the plinth that rests the design on the
@@ -240,6 +246,18 @@ pub fn printed_mesh(
     let iou = range
         .iou_at(&against.nominal)
         .unwrap_or_else(|| mesh_iou(against.scene, &mesh, &against.nominal, against.targets));
+    let albedo = [ViewKind::Direct, ViewKind::Mirror].map(|kind| {
+        let t = against.targets[(kind == ViewKind::Mirror) as usize];
+        mesh_albedo(
+            against.scene,
+            &mesh,
+            &against.nominal,
+            kind,
+            t.width,
+            t.height,
+        )
+    });
+    let colour_error = [0, 1].map(|v| albedo_colour_error(&albedo[v], against.targets[v]));
     lap(Phase::MeshRange, t0);
     Ok(PrintedMesh {
         mesh,
@@ -257,7 +275,17 @@ pub fn printed_mesh(
         rest_skipped,
         range,
         iou,
+        albedo,
+        colour_error,
     })
+}
+
+/// CS of a view's albedo against its target, over the pixels both cover.
+fn albedo_colour_error(albedo: &[Option<[f32; 3]>], target: &Target) -> f32 {
+    let seen: Vec<bool> = albedo.iter().map(Option::is_some).collect();
+    let colours: Vec<[f32; 3]> = albedo.iter().map(|a| a.unwrap_or([0.0; 3])).collect();
+    let mask = metrics::mask_above(&target.mask, 0.5);
+    metrics::colour_error(&seen, &mask, &colours, &target.colour).unwrap_or(0.0) as f32
 }
 
 /// The finer of the two design views' pixel footprints at the design cube's centre, metres.
