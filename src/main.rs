@@ -50,8 +50,8 @@ pub enum Command {
     #[command(subcommand)]
     Scene(SceneCommand),
     /// Design a mirror-illusion object from two pictures (AutoMIA or a baseline): a
-    /// watertight, vertex-coloured mesh (design.ply/.obj), the voxel grid (.npy), previews,
-    /// design.json and a checkpoint to --resume from.
+    /// watertight, vertex-coloured mesh (design.ply/.obj), the voxel grid (.npy), previews
+    /// of the printed mesh, design.json and a checkpoint to --resume from.
     Design(cmd_design::DesignArgs),
     /// Write a Mirror-2D-like benchmark set of image pairs (Latin letters, digits, CJK
     /// characters, emoji, shapes) with manifest.json and manifest.csv.
