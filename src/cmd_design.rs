@@ -201,7 +201,7 @@ pub fn run(global: &GlobalArgs, args: &DesignArgs) -> Result<()> {
             summary.peak_rss_bytes as f64 / 1e6
         );
         println!(
-            "design-time (voxels, the field's colours) IoU: direct {:.4}, mirror {:.4}; colour error: direct {:.4}, mirror {:.4}",
+            "design-time IoU (the voxels, with the field's colours): direct {:.4}, mirror {:.4}; colour error: direct {:.4}, mirror {:.4}",
             summary.iou[0], summary.iou[1], summary.colour_error[0], summary.colour_error[1]
         );
         println!(
