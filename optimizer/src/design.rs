@@ -11,7 +11,7 @@ use crate::field::{BlockGrid, DesignField};
 use crate::grid::GridGeometry;
 use crate::io::checkpoint::{self, CheckpointHeader};
 use crate::io::{design_json, write_design_json, write_outputs, DesignRecord, Timings};
-use crate::mesh::{printed_mesh, MeshConfig, MeshStats, MeshTargets, RobustRange};
+use crate::mesh::{printed_mesh, table_under, MeshConfig, MeshStats, MeshTargets, RobustRange};
 use crate::optimise::{optimise_until, run_end, run_pac, skip_to_end, OptimState, Problem};
 use crate::render::{mask_metrics, render_view, DesignView, Pixel, Volume};
 use crate::schedule::final_params;
@@ -134,7 +134,7 @@ pub fn run_design_resumable(
     let (w, h) = (inputs.width, inputs.height);
     let centre = problem.centre_views(w, h);
     let targets = [&inputs.front, &inputs.mirror];
-    let field = initialise_field(&cfg, problem.geom);
+    let field = initialise_field(&cfg, &problem);
     // Coarse-to-fine: the coarse stage's own targets and problem (its warnings are the fine
     // ones', so they are not repeated).
     let coarse = coarse_plan(&cfg);
@@ -414,13 +414,17 @@ fn fidelity_warnings(voxel: [f32; 2], mesh: [f32; 2], tolerance: f32) -> Vec<Str
 }
 
 /// The initial field: one colour field, or two for `automia-dual`.
-fn initialise_field(cfg: &DesignConfig, geom: GridGeometry) -> DesignField {
+fn initialise_field(cfg: &DesignConfig, problem: &Problem) -> DesignField {
     let fields = if cfg.method == Method::AutomiaDual {
         2
     } else {
         1
     };
-    DesignField::new(geom, &cfg.field, fields)
+    let mut field = DesignField::new(problem.geom, &cfg.field, fields);
+    if cfg.field.region_to_floor && table_under(problem.scene, &problem.geom).is_ok() {
+        field.open_region_to_floor();
+    }
+    field
 }
 
 /// The final occupancy, density and exported colour of a design.
@@ -523,7 +527,7 @@ fn initial_state(
     inputs: &Inputs,
     resume: Option<&Path>,
 ) -> Result<(OptimState, f64), DesignError> {
-    let coarse_field = |c: &CoarseStage| initialise_field(cfg, c.problem.geom);
+    let coarse_field = |c: &CoarseStage| initialise_field(cfg, &c.problem);
     let Some(dir) = resume else {
         let start = coarse.map_or_else(|| field.clone(), coarse_field);
         return Ok((OptimState::new(start), 0.0));

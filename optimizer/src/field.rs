@@ -22,6 +22,13 @@ pub struct FieldConfig {
     pub design_fraction: f32,
     /// Initial colour of every voxel, sRGB (default mid grey).
     pub init_colour: [f32; 3],
+    /// When the design volume stands on the scene's table, the region reaches down to the
+    /// grid's bottom layer, the table top (default true): the design can rest on the table
+    /// where it is designed. With the region's lower margin (`design_fraction`), designs
+    /// float a few voxels above the table (1.4 mm at 128³ on the default scene), and a print
+    /// placed on the table sits that much lower than designed: both pictures move by the gap
+    /// (path-traced SS 0.934 → 0.848 over five generated pairs at 128³, PERFORMANCE.md).
+    pub region_to_floor: bool,
 }
 
 impl Default for FieldConfig {
@@ -32,6 +39,7 @@ impl Default for FieldConfig {
             init_fraction: 0.85,
             design_fraction: 0.95,
             init_colour: [0.5, 0.5, 0.5],
+            region_to_floor: true,
         }
     }
 }
@@ -130,6 +138,22 @@ impl DesignField {
             logits,
             colours: vec![vec![cfg.init_colour; geom.len()]; colour_fields.max(1)],
             region,
+        }
+    }
+
+    /// Extends the design region down to the grid's bottom layer: every voxel below a region
+    /// voxel of its column joins it (`FieldConfig::region_to_floor`).
+    pub fn open_region_to_floor(&mut self) {
+        let n = self.geom.n;
+        for z in 0..n {
+            for x in 0..n {
+                let Some(top) = (0..n).find(|&y| self.region[self.geom.index(x, y, z)]) else {
+                    continue;
+                };
+                for y in 0..top {
+                    self.region[self.geom.index(x, y, z)] = true;
+                }
+            }
         }
     }
 
@@ -412,6 +436,30 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_region_opened_to_the_floor_gains_only_the_layers_below_it() {
+        let geom = GridGeometry {
+            n: 20,
+            min: Vec3::ZERO,
+            voxel: 0.1,
+        };
+        let closed = DesignField::new(geom, &FieldConfig::default(), 1);
+        let mut open = closed.clone();
+        open.open_region_to_floor();
+        // 95% of 20 = 19 voxels centred: indices 1..=18 on each axis.
+        for i in 0..geom.len() {
+            let [x, y, z] = geom.coords(i);
+            let lateral = (1..=18).contains(&x) && (1..=18).contains(&z);
+            let expected = lateral && y <= 18;
+            assert_eq!(open.region[i], expected, "{x} {y} {z}");
+            if y >= 1 {
+                assert_eq!(open.region[i], closed.region[i], "only layer 0 changes");
+            }
+        }
+        assert!(!closed.region[geom.index(5, 0, 5)] && open.region[geom.index(5, 0, 5)]);
+        assert_eq!(open.logits, closed.logits);
     }
 
     #[test]

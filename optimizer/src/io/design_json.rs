@@ -176,6 +176,7 @@ pub fn design_json(r: &DesignRecord) -> serde_json::Value {
         },
         "warnings": r.warnings,
     });
+    doc["mesh"]["table_contact"] = serde_json::to_value(printed.table_contact).unwrap_or_default();
     doc["colour_stage_skipped"] = serde_json::to_value(colour_stage_skipped).unwrap_or_default();
     doc
 }

@@ -89,6 +89,12 @@ pub struct MeshConfig {
     /// pair at 64³: printed-mesh IoU 0.984 / 0.969 → 0.928 / 0.844, path-traced SS
     /// 0.978 → 0.913); the print file stands on the export's flat foot either way.
     pub rest_on_table: bool,
+    /// Without the plinth, move the mesh's vertices within a voxel of the grid's bottom down
+    /// onto the table top when the design volume stands on the table (true): a design whose
+    /// region reaches the table (`[field] region_to_floor`) then stands on it at the height
+    /// it was designed at, instead of a fraction of a voxel above it (a print placed on the
+    /// table would sit lower by that gap: 0.19 mm at 128³ cost 0.005 path-traced SS).
+    pub snap_to_table: bool,
     /// The plinth's footprint: the columns solid within this height above the design's lowest
     /// voxel, millimetres (2), grown up to `rest_band_max_mm` (12) until the centre of mass
     /// lies `rest_margin_mm` (1.5; the export requires 1) inside it.
@@ -134,6 +140,7 @@ impl Default for MeshConfig {
             legs: true,
             legs_max: 3,
             rest_on_table: false,
+            snap_to_table: true,
             rest_band_mm: 2.0,
             rest_band_max_mm: 12.0,
             rest_margin_mm: 1.5,

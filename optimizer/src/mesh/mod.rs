@@ -35,5 +35,6 @@ pub use legs::LegReport;
 pub use mesh_stats::MeshStats;
 pub use printed::{printed_mesh, MeshTargets, PrintedMesh};
 pub use range::{AngleIou, RobustRange};
+pub(crate) use rest::table_under;
 pub use rest::RestReport;
 pub use view_colours::ViewColourReport;

@@ -11,7 +11,10 @@ use super::join::JoinReport;
 use super::legs::LegReport;
 use super::mesh_stats::{mesh_stats, MeshStats};
 use super::range::{angle_grid, robust_range, RobustRange};
-use super::rest::{grow_plinth, snap_to_table, PlinthSettings, RestReport, RestSkipped};
+use super::rest::{
+    grow_plinth, rest_bottom_on_table, snap_to_table, PlinthSettings, RestReport, RestSkipped,
+    TableContact,
+};
 use super::view_colours::{colour_from_views, ViewColourReport};
 use crate::error::DesignError;
 use crate::grid::GridGeometry;
@@ -51,6 +54,8 @@ pub struct PrintedMesh {
     /// How the design was rested on the table (`mesh.rest_on_table`), or why it was not.
     pub rest: Option<RestReport>,
     pub rest_skipped: Option<&'static str>,
+    /// How the design meets the table without a plinth (`[mesh] snap_to_table`).
+    pub table_contact: Option<TableContact>,
     /// The printed mesh's IoU over the scene's viewing range.
     pub range: RobustRange,
     /// IoU of the printed mesh (after bake and decimation), direct then mirror, at the
@@ -160,8 +165,17 @@ pub fn printed_mesh(
             cfg.iso, iters
         )));
     }
+    let mut table_contact = None;
     if let Some(r) = &mut rest {
         snap_to_table(&mut mesh, geom, r);
+    } else if cfg.snap_to_table {
+        table_contact = rest_bottom_on_table(&mut mesh, geom, against.scene);
+        if let Some(c) = table_contact.filter(|c| c.clearance_m > 0.5 * geom.voxel) {
+            warnings.push(format!(
+                "the design floats {:.1} mm above the table: placed on it, the print sits that much lower than designed and both pictures move (`--rest-on-table` grows a plinth)",
+                1e3 * c.clearance_m
+            ));
+        }
     }
     let t0 = lap(Phase::MeshFit, t0);
     bake_colours(&mut mesh, geom, occupancy, colour, cfg.colour_inset);
@@ -273,6 +287,7 @@ pub fn printed_mesh(
         colour_refine,
         rest,
         rest_skipped,
+        table_contact,
         range,
         iou,
         albedo,

@@ -89,7 +89,7 @@ impl RestSkipped {
 }
 
 /// The table top's height under the design volume of `geom`, if it rests there.
-fn table_under(scene: &Scene, geom: &GridGeometry) -> Result<f32, RestSkipped> {
+pub(crate) fn table_under(scene: &Scene, geom: &GridGeometry) -> Result<f32, RestSkipped> {
     let table = scene.table.as_ref().ok_or(RestSkipped::NoTable)?;
     let top = table.top_center.y;
     // A volume exactly on the table (the default scene) counts as on it, to float rounding.
@@ -309,21 +309,53 @@ pub fn grow_plinth(
 /// (straight down, so the surface keeps its topology and orientation) and records the
 /// lowest point's clearance above the table.
 pub fn snap_to_table(mesh: &mut TriangleMesh, geom: &GridGeometry, report: &mut RestReport) {
+    let contact = snap_onto(mesh, geom, report.table_top_m);
+    report.snapped_vertices = contact.snapped_vertices;
+    report.clearance_m = contact.clearance_m;
+}
+
+/// How a design without a plinth meets the table (`[mesh] snap_to_table`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TableContact {
+    pub table_top_m: f32,
+    /// Mesh vertices moved down onto the table top (those within a voxel of the grid's bottom).
+    pub snapped_vertices: usize,
+    /// Lowest mesh point minus the table top after snapping, metres (0 when it rests).
+    pub clearance_m: f32,
+}
+
+/// As [`snap_to_table`], for a design whose region reaches the table
+/// (`[field] region_to_floor`): its lowest part, where it reaches the grid's bottom layer,
+/// is moved onto the table top so the design stands there at the height it was designed
+/// at. `None` when the volume does not stand on a table.
+pub fn rest_bottom_on_table(
+    mesh: &mut TriangleMesh,
+    geom: &GridGeometry,
+    scene: &Scene,
+) -> Option<TableContact> {
+    let top = table_under(scene, geom).ok()?;
+    Some(snap_onto(mesh, geom, top))
+}
+
+fn snap_onto(mesh: &mut TriangleMesh, geom: &GridGeometry, top: f32) -> TableContact {
     let limit = geom.min.y + geom.voxel;
     let mut snapped = 0;
     for p in &mut mesh.positions {
         if p.y < limit {
-            p.y = report.table_top_m;
+            p.y = top;
             snapped += 1;
         }
     }
-    report.snapped_vertices = snapped;
     let low = mesh
         .positions
         .iter()
         .map(|p| p.y)
         .fold(f32::INFINITY, f32::min);
-    report.clearance_m = low - report.table_top_m;
+    TableContact {
+        table_top_m: top,
+        snapped_vertices: snapped,
+        clearance_m: low - top,
+    }
 }
 
 #[cfg(test)]
