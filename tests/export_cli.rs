@@ -308,6 +308,11 @@ fn a_design_of_several_parts_prints_as_one_joined_or_trimmed_unless_parts_are_al
     let tmp = tempfile::tempdir().unwrap();
     let a = tmp.path().join("a.png");
     two_discs(&a);
+    // The design region keeps its lower margin here: without PAC, at 24³ the layer on the
+    // table (in the region by default, `[field] region_to_floor`) grows specks of one or two
+    // voxels that would be dropped or kept beside the discs and blur what this test counts.
+    let region = tmp.path().join("region.toml");
+    std::fs::write(&region, "[field]\nregion_to_floor = false\n").unwrap();
     let design = |out: &Path, extra: &[&str]| {
         mia()
             .current_dir(root())
@@ -325,7 +330,7 @@ fn a_design_of_several_parts_prints_as_one_joined_or_trimmed_unless_parts_are_al
     // By default ([mesh] single_part, join_parts) a strut joins the second disc, which shows
     // more of the pictures than the strut spoils, and the warning says so.
     let one = tmp.path().join("one");
-    let o = design(&one, &[]);
+    let o = design(&one, &["--config", p(&region)]);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     ok(o, "mia design");
     assert!(
@@ -349,7 +354,11 @@ fn a_design_of_several_parts_prints_as_one_joined_or_trimmed_unless_parts_are_al
     assert!(one.join("print/design.3mf").is_file());
     // Without joining, the largest part is kept.
     let cfg = tmp.path().join("nojoin.toml");
-    std::fs::write(&cfg, "[mesh]\njoin_parts = false\n").unwrap();
+    std::fs::write(
+        &cfg,
+        "[field]\nregion_to_floor = false\n[mesh]\njoin_parts = false\n",
+    )
+    .unwrap();
     let trimmed = tmp.path().join("trimmed");
     let o = design(&trimmed, &["--config", p(&cfg)]);
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
@@ -361,7 +370,7 @@ fn a_design_of_several_parts_prints_as_one_joined_or_trimmed_unless_parts_are_al
     assert_eq!(j["print"]["printable"], true, "{}", j["print"]);
     // Allowed, both parts stay and print.
     let dir = tmp.path().join("parts");
-    let o = design(&dir, &["--allow-parts"]);
+    let o = design(&dir, &["--allow-parts", "--config", p(&region)]);
     ok(o, "mia design --allow-parts");
     assert!(dir.join("print/design.3mf").is_file());
     let j = json(&dir.join("design.json"));

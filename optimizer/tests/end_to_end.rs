@@ -61,7 +61,10 @@ fn disk_and_star_at_32_cubed() {
     };
     // The optimizer's quality, without the plinth that rests the design on the table: on
     // this pair it has to be visible and costs the mirror view (README, Printing).
+    // The star ends in points above the table, so by default it gets the plinth too
+    // (`[mesh] rest_floating`).
     cfg.mesh.rest_on_table = false;
+    cfg.mesh.rest_floating = false;
     let out = tmp.path().join("out");
     let s = run_design(&scene(), &a, &b, &cfg, &out, false).unwrap();
     assert!(

@@ -79,12 +79,13 @@ fn the_design_stands_on_the_table_it_was_designed_on() {
         s.warnings
     );
 
-    // The region's lower margin kept (at 64³ its two lowest layers): the design floats above
-    // the table by more than the voxel snapping reaches, and the design says so.
+    // The region's lower margin kept (at 64³ its two lowest layers) and no plinth: the
+    // design floats above the table by more than the voxel snapping reaches, and says so.
     let mut margin = cfg.clone();
     margin.grid = 64;
     margin.iters = 60;
     margin.field.region_to_floor = false;
+    margin.mesh.rest_floating = false;
     let off = tmp.path().join("off");
     let s = run_design(&sc, &a, &b, &margin, &off, false).unwrap();
     let gap = lowest_point(&off) - top;
@@ -94,5 +95,31 @@ fn the_design_stands_on_the_table_it_was_designed_on() {
         s.warnings.iter().any(|w| w.contains("floats")),
         "{:?}",
         s.warnings
+    );
+
+    // With the plinth for floating designs (the default), the same design stands on the
+    // table again.
+    margin.mesh.rest_floating = true;
+    let plinth = tmp.path().join("plinth");
+    let s = run_design(&sc, &a, &b, &margin, &plinth, false).unwrap();
+    assert!(
+        (lowest_point(&plinth) - top).abs() < 1e-6,
+        "{}",
+        lowest_point(&plinth)
+    );
+    assert!(
+        !s.warnings.iter().any(|w| w.contains("floats")),
+        "{:?}",
+        s.warnings
+    );
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(plinth.join("design.json")).unwrap()).unwrap();
+    assert!(
+        j["mesh"]["rest_on_table"]["plinth_voxels"]
+            .as_u64()
+            .unwrap()
+            > 0,
+        "{}",
+        j["mesh"]["rest_on_table"]
     );
 }

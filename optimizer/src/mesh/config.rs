@@ -89,11 +89,19 @@ pub struct MeshConfig {
     /// pair at 64³: printed-mesh IoU 0.984 / 0.969 → 0.928 / 0.844, path-traced SS
     /// 0.978 → 0.913); the print file stands on the export's flat foot either way.
     pub rest_on_table: bool,
+    /// Grow that plinth for a design that would float above the table: its lowest solid
+    /// layer (of its largest part, at the iso search's lowest level) is two or more above
+    /// the table's, beyond what the voxel snapping (`snap_to_table`) reaches (true). Placed on the table, such a
+    /// print would sit lower than designed: the demo pair at 64³ floats 2.0 mm, scores
+    /// path-traced SS 0.975 as designed, 0.889 moved down onto the table (where the print
+    /// stands) and 0.933 on its plinth. Designs that reach the table get no plinth: where
+    /// one is not needed to reach the table it cost CJK and emoji pairs 0.04 at 128³.
+    pub rest_floating: bool,
     /// Without the plinth, move the mesh's vertices within a voxel of the grid's bottom down
     /// onto the table top when the design volume stands on the table (true): a design whose
     /// region reaches the table (`[field] region_to_floor`) then stands on it at the height
     /// it was designed at, instead of a fraction of a voxel above it (a print placed on the
-    /// table would sit lower by that gap: 0.19 mm at 128³ cost 0.005 path-traced SS).
+    /// table would sit lower by that gap: 0.19 mm at 128³ cost 0.007 path-traced SS).
     pub snap_to_table: bool,
     /// The plinth's footprint: the columns solid within this height above the design's lowest
     /// voxel, millimetres (2), grown up to `rest_band_max_mm` (12) until the centre of mass
@@ -140,6 +148,7 @@ impl Default for MeshConfig {
             legs: true,
             legs_max: 3,
             rest_on_table: false,
+            rest_floating: true,
             snap_to_table: true,
             rest_band_mm: 2.0,
             rest_band_max_mm: 12.0,
@@ -200,13 +209,13 @@ impl MeshConfig {
                 self.iso_step
             )));
         }
-        if self.rest_on_table
+        if (self.rest_on_table || self.rest_floating)
             && !(self.rest_band_mm > 0.0
                 && self.rest_band_max_mm >= self.rest_band_mm
                 && self.rest_margin_mm >= 0.0)
         {
             return Err(ConfigError::rule(format!(
-                "mesh.rest_band_mm {} must be positive, mesh.rest_band_max_mm {} at least as large and mesh.rest_margin_mm {} not negative when mesh.rest_on_table is on",
+                "mesh.rest_band_mm {} must be positive, mesh.rest_band_max_mm {} at least as large and mesh.rest_margin_mm {} not negative when mesh.rest_on_table or mesh.rest_floating is on",
                 self.rest_band_mm, self.rest_band_max_mm, self.rest_margin_mm
             )));
         }

@@ -4,6 +4,7 @@
 
 use super::bake::bake_colours;
 use super::colour_refine::{split_colour_edges, RefinePass, RefineSettings};
+use super::components::largest_component;
 use super::config::MeshConfig;
 use super::decimate::{decimate, DecimateReport, DecimateSettings};
 use super::fit::{fit_mesh, mesh_iou, IsoTrial};
@@ -85,7 +86,32 @@ pub fn printed_mesh(
 ) -> Result<PrintedMesh, DesignError> {
     let t0 = std::time::Instant::now();
     let mut rested_colour = Vec::new();
-    let (mut rest, rest_skipped) = if cfg.rest_on_table {
+    // A design whose lowest solid layer is two or more above the grid's bottom (the table's,
+    // when the volume stands on one) would float: `rest_floating` gives it the plinth.
+    // The lowest level the iso search may choose decides whether any mesh reaches the table.
+    let reach_level = if cfg.iso_search {
+        cfg.iso_lowest.min(cfg.iso)
+    } else {
+        cfg.iso
+    };
+    // With `single_part`, only the largest part is sure to be printed (specks elsewhere
+    // are dropped, and do not hold the design up).
+    let floats = || {
+        let solid: Vec<bool> = occupancy.iter().map(|&o| o > reach_level).collect();
+        let kept = if cfg.single_part {
+            largest_component(geom, &solid)
+        } else {
+            solid
+        };
+        kept.iter()
+            .enumerate()
+            .filter(|(_, &k)| k)
+            .map(|(i, _)| geom.coords(i)[1])
+            .min()
+            // Layer 1's surface lies within the voxel that `snap_to_table` moves down.
+            .is_some_and(|lowest| lowest > 1)
+    };
+    let (mut rest, rest_skipped) = if cfg.rest_on_table || (cfg.rest_floating && floats()) {
         rested_colour = colour.to_vec();
         let set = PlinthSettings {
             iso: cfg.iso,
