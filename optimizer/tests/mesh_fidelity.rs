@@ -30,8 +30,10 @@ fn printed_mesh_iou_stays_within_0_02_of_the_voxel_design_on_the_demo_pair() {
     // The verifier's pixel grid (the scene's 256² image), as a 128³ design has by default.
     cfg.render.width = 256;
     // The mesh's fidelity to the voxel design, without the plinth that rests it on the
-    // table (on this pair a visible one, whose cost README, Printing, measures).
+    // table (on this pair a visible one, whose cost README, Printing, measures; the star
+    // ends in points above the table, so `rest_floating` would grow it too).
     cfg.mesh.rest_on_table = false;
+    cfg.mesh.rest_floating = false;
     let out = tmp.path().join("out");
     let s = run_design(&scene(), &a, &b, &cfg, &out, false).unwrap();
     for v in 0..2 {
