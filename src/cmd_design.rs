@@ -69,9 +69,11 @@ pub struct DesignArgs {
     /// Accept a design that tips over (it will need a base); by default a failure.
     #[arg(long)]
     pub allow_tipping: bool,
-    /// Rest the design on the scene's table with a plinth under its lowest part
-    /// (`[mesh] rest_on_table`; off by default: a visible plinth costs the illusion, see
-    /// README "Printing"). The print file stands on the export's flat foot either way.
+    /// Rest any design on the scene's table with a plinth under its lowest part
+    /// (`[mesh] rest_on_table`). By default only a design that would float above the table
+    /// gets one (`[mesh] rest_floating`); a design that reaches the table stands on it as
+    /// designed (README "Printing"). The print file stands on the export's flat foot either
+    /// way.
     #[arg(long)]
     pub rest_on_table: bool,
     /// Continue an interrupted design from DIR/checkpoint.
@@ -265,8 +267,8 @@ fn write_print_file(global: &GlobalArgs, args: &DesignArgs, out: &Path) -> Resul
                 })?;
             }
             export::record_printability(out, &failures)?;
-            // What the user can do about it (the plinth is off by default: it costs the
-            // illusion where a view sees it).
+            // What the user can do about it (a design that reaches the table gets no
+            // plinth by default: it costs the illusion where a view sees it).
             let tips = failures.iter().any(|f| f.contains("tips"));
             let remedy = if tips {
                 "\n  (design again with --rest-on-table to grow a supporting plinth, or accept it with --allow-tipping)"
