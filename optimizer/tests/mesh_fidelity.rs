@@ -31,9 +31,12 @@ fn printed_mesh_iou_stays_within_0_02_of_the_voxel_design_on_the_demo_pair() {
     cfg.render.width = 256;
     // The mesh's fidelity to the voxel design, without the plinth that rests it on the
     // table (on this pair a visible one, whose cost README, Printing, measures; the star
-    // ends in points above the table, so `rest_floating` would grow it too).
+    // ends in points above the table, so `rest_floating` would grow it too), and without
+    // the legs that carry it there by default (`legs_to_table`: thin struts, whose voxels
+    // and smoothed surface differ by more than the strokes', mirror 0.945 vs 0.921).
     cfg.mesh.rest_on_table = false;
     cfg.mesh.rest_floating = false;
+    cfg.mesh.legs_to_table = false;
     let out = tmp.path().join("out");
     let s = run_design(&scene(), &a, &b, &cfg, &out, false).unwrap();
     for v in 0..2 {

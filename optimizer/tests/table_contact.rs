@@ -1,8 +1,9 @@
 //! A design in a volume that stands on the scene's table stands on the table too: its region
 //! reaches the table (`[field] region_to_floor`) and its lowest vertices are moved onto the
 //! table top (`[mesh] snap_to_table`), so a print placed on the table is where it was
-//! designed. With the region's lower margin kept, it floats, and `mia design` says by how
-//! much.
+//! designed. With the region's lower margin kept, it would float: legs down to the table
+//! (`[mesh] legs_to_table`) or else a plinth (`rest_floating`) carry it, and with neither
+//! `mia design` says by how much it floats.
 
 mod common;
 
@@ -79,13 +80,15 @@ fn the_design_stands_on_the_table_it_was_designed_on() {
         s.warnings
     );
 
-    // The region's lower margin kept (at 64³ its two lowest layers) and no plinth: the
+    // The region's lower margin kept (at 64³ its two lowest layers), no legs to the table
+    // and no plinth: the
     // design floats above the table by more than the voxel snapping reaches, and says so.
     let mut margin = cfg.clone();
     margin.grid = 64;
     margin.iters = 60;
     margin.field.region_to_floor = false;
     margin.mesh.rest_floating = false;
+    margin.mesh.legs_to_table = false;
     let off = tmp.path().join("off");
     let s = run_design(&sc, &a, &b, &margin, &off, false).unwrap();
     let gap = lowest_point(&off) - top;
@@ -97,9 +100,37 @@ fn the_design_stands_on_the_table_it_was_designed_on() {
         s.warnings
     );
 
-    // With the plinth for floating designs (the default), the same design stands on the
-    // table again.
+    // By default (`legs_to_table`), the same floating design gets legs down to the table
+    // and stands on it.
     margin.mesh.rest_floating = true;
+    margin.mesh.legs_to_table = true;
+    let legs = tmp.path().join("legs");
+    let s = run_design(&sc, &a, &b, &margin, &legs, false).unwrap();
+    assert!(
+        (lowest_point(&legs) - top).abs() < 1e-6,
+        "{}",
+        lowest_point(&legs)
+    );
+    assert!(
+        !s.warnings.iter().any(|w| w.contains("floats")),
+        "{:?}",
+        s.warnings
+    );
+    let j: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(legs.join("design.json")).unwrap()).unwrap();
+    assert!(
+        j["mesh"]["legs"]["legs"].as_u64().unwrap() > 0,
+        "{}",
+        j["mesh"]["legs"]
+    );
+    assert!(
+        j["mesh"]["rest_on_table"].is_null(),
+        "{}",
+        j["mesh"]["rest_on_table"]
+    );
+
+    // Without legs to the table, the plinth for floating designs carries it.
+    margin.mesh.legs_to_table = false;
     let plinth = tmp.path().join("plinth");
     let s = run_design(&sc, &a, &b, &margin, &plinth, false).unwrap();
     assert!(

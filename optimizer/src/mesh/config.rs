@@ -80,22 +80,29 @@ pub struct MeshConfig {
     /// Legs for a design that would tip (true; `mesh/legs.rs`): up to `legs_max` (3) struts of
     /// `join_strut_mm` from the design down to its lowest layer, routed where the views do
     /// not see them, until the centre of mass lies `rest_margin_mm` inside the footprint
-    /// (the columns solid within `rest_band_mm` of the lowest layer).
+    /// (the columns solid within `rest_band_mm` of the lowest layer; on the table, with
+    /// `legs_to_table`, the table's layer alone).
     pub legs: bool,
     pub legs_max: usize,
+    /// With `legs`, when the design volume stands on the scene's table, legs go down to the
+    /// table (the grid's bottom layer) and a design that would float above it gets up to
+    /// `legs_max` of them, chosen together, instead of the plinth of `rest_floating` (true).
+    pub legs_to_table: bool,
     /// Rest the design on the scene's table: the design's lowest part is extended straight
     /// down to the table as a plinth and the mesh's bottom moved onto the table top
     /// (`mesh/rest.rs`). Default false: where no view hides it, the plinth is seen (the demo
     /// pair at 64³: printed-mesh IoU 0.984 / 0.969 → 0.928 / 0.844, path-traced SS
     /// 0.978 → 0.913); the print file stands on the export's flat foot either way.
     pub rest_on_table: bool,
-    /// Grow that plinth for a design that would float above the table: its lowest solid
-    /// layer (of its largest part, at the iso search's lowest level) is two or more above
-    /// the table's, beyond what the voxel snapping (`snap_to_table`) reaches (true). Placed on the table, such a
-    /// print would sit lower than designed: the demo pair at 64³ floats 2.0 mm, scores
-    /// path-traced SS 0.975 as designed, 0.889 moved down onto the table (where the print
-    /// stands) and 0.933 on its plinth. Designs that reach the table get no plinth: where
-    /// one is not needed to reach the table it cost CJK and emoji pairs 0.04 at 128³.
+    /// Grow that plinth for a design that would float above the table when legs cannot
+    /// carry it there (`legs_to_table` off): its lowest solid layer (of its largest part, at
+    /// the iso search's lowest level) is two or more above the table's, beyond what the
+    /// voxel snapping (`snap_to_table`) reaches (true). Placed on the table, such a print
+    /// would sit lower than designed: the demo pair at 64³ floats 2.0 mm, scores path-traced
+    /// SS 0.975 as designed, 0.889 moved down onto the table (where the print stands), 0.933
+    /// on its plinth and 0.968 on legs down to the table. Designs that reach the table get no
+    /// plinth: where one is not needed to reach the table it cost CJK and emoji pairs 0.04
+    /// at 128³.
     pub rest_floating: bool,
     /// Without the plinth, move the mesh's vertices within a voxel of the grid's bottom down
     /// onto the table top when the design volume stands on the table (true): a design whose
@@ -147,6 +154,7 @@ impl Default for MeshConfig {
             join_step_cost_px: 0.05,
             legs: true,
             legs_max: 3,
+            legs_to_table: true,
             rest_on_table: false,
             rest_floating: true,
             snap_to_table: true,

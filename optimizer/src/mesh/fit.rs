@@ -128,6 +128,13 @@ fn surface_at(
     (mesh, filled, dropped)
 }
 
+/// The layer legs stand on when they go down to the table (`[mesh] legs_to_table`): the
+/// grid's bottom, when it lies on the table top.
+pub(super) fn legs_floor(cfg: &MeshConfig, scene: &Scene, geom: &GridGeometry) -> Option<usize> {
+    let top = super::rest::table_under(scene, geom).ok()?;
+    (cfg.legs && cfg.legs_to_table && (geom.min.y - top).abs() < 0.5 * geom.voxel).then_some(0)
+}
+
 /// The iso levels tried: `cfg.iso` and, with the search on, every `iso_step` below it down
 /// to `iso_lowest`.
 pub fn iso_levels(cfg: &MeshConfig) -> Vec<f32> {
@@ -193,6 +200,7 @@ pub fn fit_mesh(
             diameter_voxels: voxels(cfg.join_strut_mm),
             step_cost_px: cfg.join_step_cost_px,
             max_legs: cfg.legs_max,
+            floor: legs_floor(cfg, scene, geom),
         };
         add_legs(geom, occupancy, &views, targets, &set)
     });

@@ -32,6 +32,11 @@ pub struct LegSettings {
     pub step_cost_px: f32,
     /// Legs added at most.
     pub max_legs: usize,
+    /// The layer the print stands on: the table's, when the design volume stands on the
+    /// scene's table (`[mesh] legs_to_table`). Then only that layer touches it, and a design
+    /// that floats above it gets legs down to it, chosen together (see [`add_legs`]). `None`:
+    /// the design stands on its own lowest layer.
+    pub floor: Option<usize>,
 }
 
 /// What the legs did.
@@ -59,11 +64,17 @@ fn footprint(
     geom: &GridGeometry,
     solid: &[bool],
     band: usize,
+    floor: Option<usize>,
 ) -> Option<(Vec<DVec2>, DVec2, usize)> {
-    let lowest = (0..geom.len())
+    let design_lowest = (0..geom.len())
         .filter(|&i| solid[i])
         .map(|i| geom.coords(i)[1])
         .min()?;
+    // On a floor only the floor's own layer touches it.
+    let (lowest, band) = match floor {
+        Some(f) => (f, 1),
+        None => (design_lowest, band),
+    };
     let (mut mass, mut moment) = (0.0f64, DVec2::ZERO);
     let mut corners = Vec::new();
     for (i, _) in solid.iter().enumerate().filter(|(_, &s)| s) {
@@ -93,7 +104,7 @@ pub fn add_legs(
     let r = reach(&cross);
     loop {
         let solid: Vec<bool> = occupancy.iter().map(|&o| o > set.level).collect();
-        let Some((hull, com, lowest)) = footprint(geom, &solid, set.band_layers) else {
+        let Some((hull, com, lowest)) = footprint(geom, &solid, set.band_layers, set.floor) else {
             return report;
         };
         let inside = inside_distance(&hull, com);
@@ -127,6 +138,22 @@ pub fn add_legs(
             |j| costs.node(j),
             |_| false,
         );
+        // A design that touches the floor nowhere: one leg at a time cannot be judged (any
+        // single foot leaves it tipping), so the legs are chosen together.
+        if hull.is_empty() {
+            let feet = tripod(geom, &routes.dist, &solid, foot_y, com, set);
+            if feet.is_empty() {
+                return report;
+            }
+            for foot in feet {
+                let now: Vec<bool> = occupancy.iter().map(|&o| o > set.level).collect();
+                let leg = strut_voxels(geom, &cross, &routes.path(foot, |_| true), &now);
+                report.cost_px += strut_pixels(geom, &leg, views, targets, &cover.free);
+                report.leg_voxels += build_strut(occupancy, &leg);
+                report.legs += 1;
+            }
+            continue;
+        }
         // The foot that stands the design for the least cost; else the one that brings the
         // centre of mass furthest inside (per pixel of cost), if any does.
         let mut best: Option<(bool, f64, usize)> = None;
@@ -166,6 +193,79 @@ pub fn add_legs(
     }
 }
 
+/// Feet for a design that touches its floor nowhere: the cheapest set of up to
+/// `set.max_legs` (at most three) feet at layer `foot_y` whose columns' hull holds the centre
+/// of mass `com` `set.margin_voxels` inside; else the set that holds it furthest inside. The
+/// candidates are the cheapest foot of each block of the floor (so they spread over it),
+/// the 40 cheapest blocks; every set of them is tried (9,880 triples).
+fn tripod(
+    geom: &GridGeometry,
+    dist: &[f32],
+    solid: &[bool],
+    foot_y: usize,
+    com: DVec2,
+    set: &LegSettings,
+) -> Vec<usize> {
+    const CANDIDATES: usize = 40;
+    let n = geom.n;
+    let y = foot_y.min(n - 1);
+    let block = (n / 32).max(2);
+    let blocks = n.div_ceil(block);
+    let mut cheapest: Vec<Option<(f32, usize, DVec2)>> = vec![None; blocks * blocks];
+    for z in 0..n {
+        for x in 0..n {
+            let i = geom.index(x, y, z);
+            if !dist[i].is_finite() || solid[i] {
+                continue;
+            }
+            let b = (z / block) * blocks + x / block;
+            if cheapest[b].is_none_or(|c| dist[i] < c.0) {
+                cheapest[b] = Some((dist[i], i, DVec2::new(x as f64, z as f64)));
+            }
+        }
+    }
+    let mut cands: Vec<(f32, usize, DVec2)> = cheapest.into_iter().flatten().collect();
+    cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    cands.truncate(CANDIDATES);
+    let hold = |feet: &[&(f32, usize, DVec2)]| {
+        let pts: Vec<DVec2> = feet.iter().flat_map(|f| column_corners(f.2)).collect();
+        inside_distance(&convex_hull(pts), com)
+    };
+    // (stands, score, feet): standing sets by least cost, else by how far inside.
+    let mut best: Option<(bool, f64, Vec<usize>)> = None;
+    let mut consider = |feet: &[&(f32, usize, DVec2)]| {
+        let inside = hold(feet);
+        let stands = inside >= set.margin_voxels;
+        let cost: f64 = feet.iter().map(|f| f64::from(f.0)).sum();
+        let score = if stands { -cost } else { inside };
+        let better = match &best {
+            None => true,
+            Some((s, b, _)) => (stands && !s) || (stands == *s && score > *b),
+        };
+        if better {
+            best = Some((stands, score, feet.iter().map(|f| f.1).collect()));
+        }
+    };
+    let k = cands.len();
+    let legs = set.max_legs.min(3);
+    for a in 0..k {
+        if legs >= 1 {
+            consider(&[&cands[a]]);
+        }
+        for b in a + 1..k {
+            if legs >= 2 {
+                consider(&[&cands[a], &cands[b]]);
+            }
+            if legs >= 3 {
+                for c in b + 1..k {
+                    consider(&[&cands[a], &cands[b], &cands[c]]);
+                }
+            }
+        }
+    }
+    best.map(|b| b.2).unwrap_or_default()
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::join::tests::{boxes, occupancy, setup, target_of};
@@ -178,6 +278,7 @@ mod tests {
         diameter_voxels: 2.0,
         step_cost_px: 0.05,
         max_legs: 3,
+        floor: None,
     };
 
     #[test]
@@ -205,6 +306,41 @@ mod tests {
         // Standing now, nothing more is added.
         let again = add_legs(&g, &mut occ, &views, [&t[0], &t[1]], &SET);
         assert_eq!((again.legs, again.stands), (0, true));
+    }
+
+    #[test]
+    fn a_design_floating_above_the_table_gets_legs_down_to_it_and_stands() {
+        let (g, views) = setup();
+        // A slab whose lowest layer is 6 above the floor (layer 0).
+        let design = boxes(&g, &[([5, 6, 5], [18, 10, 18])]);
+        let t = [0, 1].map(|v| target_of(&g, &design, &views, v));
+        let mut occ = occupancy(&design);
+        let before = occ.clone();
+        let set = LegSettings {
+            floor: Some(0),
+            ..SET
+        };
+        let r = add_legs(&g, &mut occ, &views, [&t[0], &t[1]], &set);
+        assert!(r.inside_before == f64::NEG_INFINITY, "{r:?}");
+        assert!(r.legs >= 2 && r.legs <= 3, "{r:?}");
+        assert!(r.stands && r.inside_after >= 1.0, "{r:?}");
+        // Legs only fill empty voxels, reach the floor, and stay under the slab.
+        let mut lowest_leg = usize::MAX;
+        for (i, (&a, &b)) in occ.iter().zip(&before).enumerate() {
+            if a != b {
+                assert_eq!((b, a), (0.0, 1.0));
+                let [x, y, z] = g.coords(i);
+                lowest_leg = lowest_leg.min(y);
+                assert!(
+                    (3..=20).contains(&x) && (3..=20).contains(&z),
+                    "{x} {y} {z}"
+                );
+            }
+        }
+        assert_eq!(lowest_leg, 0);
+        // Standing on its legs now: nothing more is added.
+        let again = add_legs(&g, &mut occ, &views, [&t[0], &t[1]], &set);
+        assert_eq!((again.legs, again.stands), (0, true), "{again:?}");
     }
 
     #[test]

@@ -7,7 +7,7 @@ use super::colour_refine::{split_colour_edges, RefinePass, RefineSettings};
 use super::components::largest_component;
 use super::config::MeshConfig;
 use super::decimate::{decimate, DecimateReport, DecimateSettings};
-use super::fit::{fit_mesh, mesh_iou, IsoTrial};
+use super::fit::{fit_mesh, legs_floor, mesh_iou, IsoTrial};
 use super::join::JoinReport;
 use super::legs::LegReport;
 use super::mesh_stats::{mesh_stats, MeshStats};
@@ -111,7 +111,11 @@ pub fn printed_mesh(
             // Layer 1's surface lies within the voxel that `snap_to_table` moves down.
             .is_some_and(|lowest| lowest > 1)
     };
-    let (mut rest, rest_skipped) = if cfg.rest_on_table || (cfg.rest_floating && floats()) {
+    // Legs down to the table carry a floating design where they can be routed.
+    let legs_carry = legs_floor(cfg, against.scene, geom).is_some();
+    let (mut rest, rest_skipped) = if cfg.rest_on_table
+        || (cfg.rest_floating && !legs_carry && floats())
+    {
         rested_colour = colour.to_vec();
         let set = PlinthSettings {
             iso: cfg.iso,
@@ -175,14 +179,37 @@ pub fn printed_mesh(
         ));
     }
     if let Some(l) = fitted.legs.as_ref().filter(|l| l.legs > 0) {
+        let mm = |voxels: f64| 1e3 * voxels.abs() * f64::from(geom.voxel);
+        let before = if l.inside_before.is_finite() {
+            format!(
+                "would tip (its centre of mass {:.1} mm {} its footprint's edge)",
+                mm(l.inside_before),
+                if l.inside_before < 0.0 {
+                    "outside"
+                } else {
+                    "inside"
+                }
+            )
+        } else {
+            "touches the table nowhere (it would float above it)".to_string()
+        };
+        let after = if l.stands {
+            "now stands".to_string()
+        } else if l.inside_after > 0.0 {
+            format!(
+                "stands with its centre of mass {:.1} mm inside its footprint, less than the {} mm `rest_margin_mm` asks",
+                mm(l.inside_after),
+                cfg.rest_margin_mm
+            )
+        } else {
+            "still tips".to_string()
+        };
         warnings.push(format!(
-            "the design would tip (its centre of mass {:.1} mm {} its footprint's edge): {} leg(s) of {} voxels added down to its lowest layer (about {:.0} pixels outside the pictures); it {} ([mesh] legs)",
-            1e3 * l.inside_before.abs() * f64::from(geom.voxel),
-            if l.inside_before < 0.0 { "outside" } else { "inside" },
+            "the design {before}: {} leg(s) of {} voxels added down to {} (about {:.0} pixels outside the pictures); it {after} ([mesh] legs)",
             l.legs,
             l.leg_voxels,
+            if legs_carry { "the table" } else { "its lowest layer" },
             l.cost_px,
-            if l.stands { "now stands" } else { "still tips" }
         ));
     }
     if mesh.triangles.is_empty() {
