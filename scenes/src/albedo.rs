@@ -10,7 +10,8 @@
 
 use crate::camera::Camera;
 use crate::mesh::TriangleMesh;
-use crate::silhouette::{for_each_covered_pixel, mirror_pixels_open};
+use crate::silhouette::mirror_pixels_open;
+use crate::visibility::nearest_hits;
 use crate::{Scene, ViewKind, ViewerAngle};
 use glam::Vec3;
 
@@ -50,41 +51,30 @@ fn nearest_colours(
     mesh: &TriangleMesh,
     place: impl Fn(Vec3) -> Vec3,
 ) -> Vec<Option<[f32; 3]>> {
-    let (w, h) = (camera.width as usize, camera.height as usize);
+    let w = camera.width as usize;
     let placed: Vec<Vec3> = mesh.positions.iter().map(|&p| place(p)).collect();
-    // Per pixel: the nearest hit's distance, triangle and barycentric weights of b and c.
-    let mut nearest: Vec<(f32, u32, f32, f32)> = vec![(f32::INFINITY, u32::MAX, 0.0, 0.0); w * h];
-    for_each_covered_pixel(camera, mesh, &place, |t, x, y| {
-        let [a, b, c] = mesh.triangles[t].map(|v| placed[v as usize]);
-        let (e1, e2) = (b - a, c - a);
-        let n = e1.cross(e2);
-        let ray = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
-        let denom = n.dot(ray.dir);
-        if denom.abs() < 1e-20 {
-            return;
-        }
-        let t_hit = n.dot(a - ray.origin) / denom;
-        let slot = &mut nearest[y * w + x];
-        if t_hit > 0.0 && t_hit < slot.0 {
-            // Barycentric weights of the hit point in the triangle's plane.
-            let d = ray.at(t_hit) - a;
-            let nn = n.dot(n);
-            let wb = d.cross(e2).dot(n) / nn;
-            let wc = e1.cross(d).dot(n) / nn;
-            *slot = (t_hit, t as u32, wb.clamp(0.0, 1.0), wc.clamp(0.0, 1.0));
-        }
-    });
+    let hits = nearest_hits(camera, mesh, &placed, &place);
     let grey = [0.5f32; 3];
-    nearest
-        .into_iter()
-        .map(|(_, t, wb, wc)| {
+    hits.into_iter()
+        .enumerate()
+        .map(|(pixel, (t_hit, t))| {
             if t == u32::MAX {
                 return None;
             }
             let Some(colours) = mesh.colours.as_ref() else {
                 return Some(grey);
             };
-            let [ia, ib, ic] = mesh.triangles[t as usize].map(|v| colours[v as usize]);
+            // Barycentric weights of the hit point in the triangle's plane.
+            let tri = mesh.triangles[t as usize];
+            let [a, b, c] = tri.map(|v| placed[v as usize]);
+            let (e1, e2) = (b - a, c - a);
+            let n = e1.cross(e2);
+            let ray = camera.generate_ray((pixel % w) as f32 + 0.5, (pixel / w) as f32 + 0.5);
+            let d = ray.at(t_hit) - a;
+            let nn = n.dot(n);
+            let wb = (d.cross(e2).dot(n) / nn).clamp(0.0, 1.0);
+            let wc = (e1.cross(d).dot(n) / nn).clamp(0.0, 1.0);
+            let [ia, ib, ic] = tri.map(|v| colours[v as usize]);
             let wa = (1.0 - wb - wc).max(0.0);
             let sum = wa + wb + wc;
             Some([0, 1, 2].map(|k| ((wa * ia[k] + wb * ib[k] + wc * ic[k]) / sum).clamp(0.0, 1.0)))

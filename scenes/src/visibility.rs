@@ -66,6 +66,34 @@ fn ray_distance(camera: &Camera, p: Vec3) -> f32 {
     }
 }
 
+/// The nearest surface under each pixel centre: the exact distance along the pixel's ray to
+/// the covering triangle's plane, and that triangle (`u32::MAX` and infinity where none
+/// covers it). `placed` are the mesh's vertices after `place`.
+pub(crate) fn nearest_hits(
+    camera: &Camera,
+    mesh: &TriangleMesh,
+    placed: &[Vec3],
+    place: impl Fn(Vec3) -> Vec3,
+) -> Vec<(f32, u32)> {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let mut nearest = vec![(f32::INFINITY, u32::MAX); w * h];
+    for_each_covered_pixel(camera, mesh, place, |t, x, y| {
+        let [a, b, c] = mesh.triangles[t].map(|v| placed[v as usize]);
+        let n = (b - a).cross(c - a);
+        let ray = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+        let denom = n.dot(ray.dir);
+        if denom.abs() < 1e-20 {
+            return;
+        }
+        let t_hit = n.dot(a - ray.origin) / denom;
+        let slot = &mut nearest[y * w + x];
+        if t_hit > 0.0 && t_hit < slot.0 {
+            *slot = (t_hit, t as u32);
+        }
+    });
+    nearest
+}
+
 fn visible(
     camera: &Camera,
     mesh: &TriangleMesh,
@@ -77,23 +105,10 @@ fn visible(
 ) -> Vec<Option<SeenVertex>> {
     let (w, h) = (camera.width as usize, camera.height as usize);
     let placed: Vec<Vec3> = mesh.positions.iter().map(|&p| place(p)).collect();
-    // Nearest surface per pixel centre: the exact distance along the pixel's ray to the
-    // covering triangle's plane.
-    let mut depth = vec![f32::INFINITY; w * h];
-    for_each_covered_pixel(camera, mesh, &place, |t, x, y| {
-        let [a, b, c] = mesh.triangles[t].map(|v| placed[v as usize]);
-        let n = (b - a).cross(c - a);
-        let ray = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
-        let denom = n.dot(ray.dir);
-        if denom.abs() < 1e-20 {
-            return;
-        }
-        let t_hit = n.dot(a - ray.origin) / denom;
-        let d = &mut depth[y * w + x];
-        if t_hit > 0.0 && t_hit < *d {
-            *d = t_hit;
-        }
-    });
+    let depth: Vec<f32> = nearest_hits(camera, mesh, &placed, &place)
+        .into_iter()
+        .map(|(t, _)| t)
+        .collect();
     let forward = camera.basis().forward;
     placed
         .iter()
