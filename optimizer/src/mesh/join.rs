@@ -330,11 +330,12 @@ impl<'a> StrutCosts<'a> {
     }
 
     /// The cost of a strut step into voxel `i`: the step cost plus its cross-section's.
-    pub(super) fn node(&mut self, i: usize) -> f32 {
+    /// `c` is `i`'s grid coordinates (the route search has them).
+    pub(super) fn node(&mut self, i: usize, c: [usize; 3]) -> f32 {
         if self.node[i].is_nan() {
             let mut sum = self.step_cost_px;
             for k in 0..self.cross.len() {
-                if let Some(j) = offset(self.geom, i, self.cross[k], 0) {
+                if let Some(j) = offset_at(self.geom, i, c, self.cross[k], 0) {
                     sum += self.voxel(j);
                 }
             }
@@ -400,19 +401,38 @@ pub(super) fn build_strut(occupancy: &mut [f32], strut: &[u32]) -> usize {
 /// Voxel `i` moved by `o`, if it stays `margin` voxels inside the grid.
 #[inline]
 pub(super) fn offset(geom: &GridGeometry, i: usize, o: [i64; 3], margin: i64) -> Option<usize> {
-    let c = geom.coords(i);
+    offset_at(geom, i, geom.coords(i), o, margin)
+}
+
+/// [`offset`] for a voxel whose coordinates `c` are known: the route search's inner loops
+/// call it millions of times, and recovering the coordinates from the index takes three
+/// divisions.
+#[inline]
+fn offset_at(
+    geom: &GridGeometry,
+    i: usize,
+    c: [usize; 3],
+    o: [i64; 3],
+    margin: i64,
+) -> Option<usize> {
     let n = geom.n as i64;
     let q = [0, 1, 2].map(|a| c[a] as i64 + o[a]);
     if q.iter().any(|&v| v < margin || v >= n - margin) {
         return None;
     }
-    Some(geom.index(q[0] as usize, q[1] as usize, q[2] as usize))
+    Some((i as i64 + o[0] + n * (o[1] + n * o[2])) as usize)
 }
 
 /// Shortest strut routes (Dijkstra over face-connected steps) from the `sources` (cost 0)
 /// through voxels `enter` admits, each step into voxel `j` costing `step(j)`; stops at the
 /// first voxel popped that `stop` accepts and returns it. `dist` and `parent` are left as
-/// the search reached them.
+/// the search reached them. The closures get each voxel's index and grid coordinates, and
+/// `stop` its distance.
+///
+/// Voxels are popped in the order of (distance, index): so, with every step costing more
+/// than zero, a voxel is popped only after every voxel nearer than it, and among voxels at
+/// the same distance the lower index first. `stop` may rely on that to end the search as
+/// soon as it has seen what it needs (the legs' search does).
 pub(super) struct Routes {
     pub dist: Vec<f32>,
     pub parent: Vec<u32>,
@@ -422,9 +442,9 @@ impl Routes {
     pub(super) fn search(
         geom: &GridGeometry,
         sources: impl Iterator<Item = usize>,
-        enter: impl Fn(usize) -> bool,
-        mut step: impl FnMut(usize) -> f32,
-        stop: impl Fn(usize) -> bool,
+        enter: impl Fn(usize, [usize; 3]) -> bool,
+        mut step: impl FnMut(usize, [usize; 3]) -> f32,
+        mut stop: impl FnMut(usize, [usize; 3], f32) -> bool,
     ) -> (Routes, Option<usize>) {
         let mut r = Routes {
             dist: vec![f32::INFINITY; geom.len()],
@@ -449,17 +469,19 @@ impl Routes {
             if d > r.dist[i] {
                 continue;
             }
-            if stop(i) {
+            let c = geom.coords(i);
+            if stop(i, c, d) {
                 return (r, Some(i));
             }
             for s in STEPS {
-                let Some(j) = offset(geom, i, s, 0) else {
+                let Some(j) = offset_at(geom, i, c, s, 0) else {
                     continue;
                 };
-                if !enter(j) {
+                let cj = [0, 1, 2].map(|a| (c[a] as i64 + s[a]) as usize);
+                if !enter(j, cj) {
                     continue;
                 }
-                let nd = d + step(j);
+                let nd = d + step(j, cj);
                 if nd < r.dist[j] {
                     r.dist[j] = nd;
                     r.parent[j] = i as u32;
@@ -485,9 +507,11 @@ impl Routes {
     }
 }
 
-/// Whether voxel `i` lies at least `margin` voxels inside the grid.
-pub(super) fn inside_by(geom: &GridGeometry, i: usize, margin: i64) -> bool {
-    offset(geom, i, [0, 0, 0], margin).is_some()
+/// Whether the voxel at grid coordinates `c` lies at least `margin` voxels inside the grid.
+pub(super) fn inside_by(geom: &GridGeometry, c: [usize; 3], margin: i64) -> bool {
+    let n = geom.n as i64;
+    c.iter()
+        .all(|&v| (v as i64) >= margin && (v as i64) < n - margin)
 }
 
 /// The cheapest strut from part `from` to any other part, through voxels at least the
@@ -504,9 +528,15 @@ fn cheapest_strut(
     let (routes, reached) = Routes::search(
         geom,
         (0..geom.len()).filter(|&i| labels[i] == from),
-        |j| labels[j] != from && inside_by(geom, j, margin),
-        |j| if labels[j] == 0 { costs.node(j) } else { 0.0 },
-        |i| labels[i] != 0 && labels[i] != from,
+        |j, c| labels[j] != from && inside_by(geom, c, margin),
+        |j, c| {
+            if labels[j] == 0 {
+                costs.node(j, c)
+            } else {
+                0.0
+            }
+        },
+        |i, _, _| labels[i] != 0 && labels[i] != from,
     );
     let end = reached?;
     let path = routes.path(end, |j| labels[j] == 0);

@@ -131,17 +131,82 @@ pub fn add_legs(
             set.step_cost_px,
         );
         let foot_y = lowest + r as usize;
+        let foot_layer = foot_y.min(geom.n - 1);
+        // A design that touches the floor nowhere: one leg at a time cannot be judged (any
+        // single foot leaves it tipping), so the legs are chosen together.
+        let floating = hull.is_empty();
+        let feet = FloorBlocks::new(geom.n);
+        // The search pops voxels by (cost, index) (`Routes::search`), so it can stop as soon
+        // as it has what the choice below needs, which is what a scan of the whole floor
+        // layer would choose. For a floating design, the first foot popped in each floor
+        // block is that block's cheapest, and the first `CANDIDATES` blocks so found are the
+        // cheapest blocks. For a touching one, the first foot popped that stands the design
+        // is the cheapest standing foot (ties to the lower index, as a scan in index
+        // order); when no column could stand it, the best gain per cost so far wins once no
+        // costlier foot could beat it, even with the largest gain of any column.
+        let mut block_seen = vec![false; feet.count()];
+        let mut candidates: Vec<usize> = Vec::new();
+        let n = geom.n;
+        // Per floor column (x + n z): how far inside the centre of mass would lie with a
+        // foot there (NaN where the floor voxel is solid or the design floats).
+        let mut with_foot = vec![f64::NAN; if floating { 0 } else { n * n }];
+        let (mut can_stand, mut largest_gain) = (false, 0.0f64);
+        for z in 0..if floating { 0 } else { n } {
+            for x in 0..n {
+                if solid[geom.index(x, foot_layer, z)] {
+                    continue;
+                }
+                let now = inside_with_column(&hull, com, [x, foot_layer, z]);
+                with_foot[x + n * z] = now;
+                if now > inside + 1e-9 {
+                    can_stand |= now >= set.margin_voxels;
+                    largest_gain = largest_gain.max(now - inside);
+                }
+            }
+        }
+        // (stands, score, foot): standing by least cost, else by gain per cost.
+        let mut best: Option<(bool, f64, usize)> = None;
         let (routes, _) = Routes::search(
             geom,
             (0..geom.len()).filter(|&i| solid[i]),
-            |j| !solid[j] && inside_by(geom, j, r) && geom.coords(j)[1] >= foot_y,
-            |j| costs.node(j),
-            |_| false,
+            |j, c| !solid[j] && inside_by(geom, c, r) && c[1] >= foot_y,
+            |j, c| costs.node(j, c),
+            |i, c, d| {
+                if c[1] != foot_layer || solid[i] {
+                    return false;
+                }
+                if floating {
+                    let b = feet.block(c[0], c[2]);
+                    if !block_seen[b] {
+                        block_seen[b] = true;
+                        candidates.push(i);
+                    }
+                    return candidates.len() >= CANDIDATES;
+                }
+                let now = with_foot[c[0] + n * c[2]];
+                let cost = f64::from(d).max(1e-6);
+                if now > inside + 1e-9 {
+                    if now >= set.margin_voxels {
+                        best = Some((true, -cost, i));
+                        return true;
+                    }
+                    let score = (now - inside) / cost;
+                    if best.is_none_or(|b| score > b.1 || (score == b.1 && i < b.2)) {
+                        best = Some((false, score, i));
+                    }
+                }
+                !can_stand && best.is_some_and(|b| b.1 > largest_gain / cost)
+            },
         );
-        // A design that touches the floor nowhere: one leg at a time cannot be judged (any
-        // single foot leaves it tipping), so the legs are chosen together.
-        if hull.is_empty() {
-            let feet = tripod(geom, &routes.dist, &solid, foot_y, com, set);
+        if floating {
+            let cands: Vec<(f32, usize, DVec2)> = candidates
+                .iter()
+                .map(|&i| {
+                    let [x, _, z] = geom.coords(i);
+                    (routes.dist[i], i, DVec2::new(x as f64, z as f64))
+                })
+                .collect();
+            let feet = tripod(cands, com, set);
             if feet.is_empty() {
                 return report;
             }
@@ -154,35 +219,6 @@ pub fn add_legs(
             }
             continue;
         }
-        // The foot that stands the design for the least cost; else the one that brings the
-        // centre of mass furthest inside (per pixel of cost), if any does.
-        let mut best: Option<(bool, f64, usize)> = None;
-        for z in 0..geom.n {
-            for x in 0..geom.n {
-                let i = geom.index(x, foot_y.min(geom.n - 1), z);
-                if !routes.dist[i].is_finite() || solid[i] {
-                    continue;
-                }
-                let p = DVec2::new(x as f64, z as f64);
-                let mut pts = hull.clone();
-                pts.extend(column_corners(p));
-                let now = inside_distance(&convex_hull(pts), com);
-                if now <= inside + 1e-9 {
-                    continue;
-                }
-                let stands = now >= set.margin_voxels;
-                let cost = f64::from(routes.dist[i]).max(1e-6);
-                // Standing feet by lowest cost; otherwise by gain per cost.
-                let score = if stands { -cost } else { (now - inside) / cost };
-                let better = match best {
-                    None => true,
-                    Some((s, b, _)) => (stands && !s) || (stands == s && score > b),
-                };
-                if better {
-                    best = Some((stands, score, i));
-                }
-            }
-        }
         let Some((_, _, foot)) = best else {
             return report;
         };
@@ -193,38 +229,48 @@ pub fn add_legs(
     }
 }
 
-/// Feet for a design that touches its floor nowhere: the cheapest set of up to
-/// `set.max_legs` (at most three) feet at layer `foot_y` whose columns' hull holds the centre
-/// of mass `com` `set.margin_voxels` inside; else the set that holds it furthest inside. The
-/// candidates are the cheapest foot of each block of the floor (so they spread over it),
-/// the 40 cheapest blocks; every set of them is tried (9,880 triples).
-fn tripod(
-    geom: &GridGeometry,
-    dist: &[f32],
-    solid: &[bool],
-    foot_y: usize,
-    com: DVec2,
-    set: &LegSettings,
-) -> Vec<usize> {
-    const CANDIDATES: usize = 40;
-    let n = geom.n;
-    let y = foot_y.min(n - 1);
-    let block = (n / 32).max(2);
-    let blocks = n.div_ceil(block);
-    let mut cheapest: Vec<Option<(f32, usize, DVec2)>> = vec![None; blocks * blocks];
-    for z in 0..n {
-        for x in 0..n {
-            let i = geom.index(x, y, z);
-            if !dist[i].is_finite() || solid[i] {
-                continue;
-            }
-            let b = (z / block) * blocks + x / block;
-            if cheapest[b].is_none_or(|c| dist[i] < c.0) {
-                cheapest[b] = Some((dist[i], i, DVec2::new(x as f64, z as f64)));
-            }
+/// How far inside the hull of `hull`'s points and the column at (x, z) of `c` the centre of
+/// mass `com` lies, voxels.
+fn inside_with_column(hull: &[DVec2], com: DVec2, c: [usize; 3]) -> f64 {
+    let mut pts = hull.to_vec();
+    pts.extend(column_corners(DVec2::new(c[0] as f64, c[2] as f64)));
+    inside_distance(&convex_hull(pts), com)
+}
+
+/// Candidate feet of a floating design, at most this many floor blocks.
+const CANDIDATES: usize = 40;
+
+/// The floor's square blocks of n/32 voxels (at least 2), so candidate feet spread over it.
+struct FloorBlocks {
+    side: usize,
+    per_row: usize,
+}
+
+impl FloorBlocks {
+    fn new(n: usize) -> Self {
+        let side = (n / 32).max(2);
+        FloorBlocks {
+            side,
+            per_row: n.div_ceil(side),
         }
     }
-    let mut cands: Vec<(f32, usize, DVec2)> = cheapest.into_iter().flatten().collect();
+
+    fn count(&self) -> usize {
+        self.per_row * self.per_row
+    }
+
+    fn block(&self, x: usize, z: usize) -> usize {
+        (z / self.side) * self.per_row + x / self.side
+    }
+}
+
+/// Feet for a design that touches its floor nowhere: the cheapest set of up to
+/// `set.max_legs` (at most three) of the candidate feet (cost, voxel, column), whose
+/// columns' hull holds the centre of mass `com` `set.margin_voxels` inside; else the set
+/// that holds it furthest inside. The candidates are the cheapest foot of each block of the
+/// floor (so they spread over it), the [`CANDIDATES`] cheapest blocks; every set of them is
+/// tried (9,880 triples).
+fn tripod(mut cands: Vec<(f32, usize, DVec2)>, com: DVec2, set: &LegSettings) -> Vec<usize> {
     cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     cands.truncate(CANDIDATES);
     let hold = |feet: &[&(f32, usize, DVec2)]| {
@@ -352,5 +398,157 @@ mod tests {
         let r = add_legs(&g, &mut occ, &views, [&t[0], &t[1]], &SET);
         assert_eq!((r.legs, r.leg_voxels, r.stands), (0, 0, true), "{r:?}");
         assert!(r.inside_before > 4.0);
+    }
+
+    /// The leg choice as it was before the search stopped early: the whole search, then a
+    /// scan of the floor layer (and, floating, of its blocks), in index order.
+    fn add_legs_by_full_scan(
+        geom: &GridGeometry,
+        occupancy: &mut [f32],
+        views: &[DesignView; 2],
+        targets: [&Target; 2],
+        set: &LegSettings,
+    ) -> LegReport {
+        let mut report = LegReport::default();
+        let cross = ball(set.diameter_voxels);
+        let r = reach(&cross);
+        loop {
+            let solid: Vec<bool> = occupancy.iter().map(|&o| o > set.level).collect();
+            let Some((hull, com, lowest)) = footprint(geom, &solid, set.band_layers, set.floor)
+            else {
+                return report;
+            };
+            let inside = inside_distance(&hull, com);
+            if report.legs == 0 {
+                report.inside_before = inside;
+            }
+            report.inside_after = inside;
+            report.stands = inside >= set.margin_voxels;
+            if report.stands || report.legs >= set.max_legs {
+                return report;
+            }
+            let labels: Vec<u32> = solid.iter().map(|&s| s as u32).collect();
+            let cover = coverage(geom, &labels, 1, views, targets);
+            let mut costs = StrutCosts::new(
+                geom,
+                &solid,
+                views,
+                targets,
+                &cover.free,
+                &cross,
+                set.step_cost_px,
+            );
+            let foot_y = lowest + r as usize;
+            let y = foot_y.min(geom.n - 1);
+            let (routes, _) = Routes::search(
+                geom,
+                (0..geom.len()).filter(|&i| solid[i]),
+                |j, c| !solid[j] && inside_by(geom, c, r) && c[1] >= foot_y,
+                |j, c| costs.node(j, c),
+                |_, _, _| false,
+            );
+            let n = geom.n;
+            if hull.is_empty() {
+                let blocks = FloorBlocks::new(n);
+                let mut cheapest: Vec<Option<(f32, usize, DVec2)>> = vec![None; blocks.count()];
+                for z in 0..n {
+                    for x in 0..n {
+                        let i = geom.index(x, y, z);
+                        if !routes.dist[i].is_finite() || solid[i] {
+                            continue;
+                        }
+                        let b = blocks.block(x, z);
+                        if cheapest[b].is_none_or(|c| routes.dist[i] < c.0) {
+                            cheapest[b] = Some((routes.dist[i], i, DVec2::new(x as f64, z as f64)));
+                        }
+                    }
+                }
+                let feet = tripod(cheapest.into_iter().flatten().collect(), com, set);
+                if feet.is_empty() {
+                    return report;
+                }
+                for foot in feet {
+                    let now: Vec<bool> = occupancy.iter().map(|&o| o > set.level).collect();
+                    let leg = strut_voxels(geom, &cross, &routes.path(foot, |_| true), &now);
+                    report.cost_px += strut_pixels(geom, &leg, views, targets, &cover.free);
+                    report.leg_voxels += build_strut(occupancy, &leg);
+                    report.legs += 1;
+                }
+                continue;
+            }
+            let mut best: Option<(bool, f64, usize)> = None;
+            for z in 0..n {
+                for x in 0..n {
+                    let i = geom.index(x, y, z);
+                    if !routes.dist[i].is_finite() || solid[i] {
+                        continue;
+                    }
+                    let now = inside_with_column(&hull, com, [x, y, z]);
+                    if now <= inside + 1e-9 {
+                        continue;
+                    }
+                    let stands = now >= set.margin_voxels;
+                    let cost = f64::from(routes.dist[i]).max(1e-6);
+                    let score = if stands { -cost } else { (now - inside) / cost };
+                    let better = match best {
+                        None => true,
+                        Some((s, b, _)) => (stands && !s) || (stands == s && score > b),
+                    };
+                    if better {
+                        best = Some((stands, score, i));
+                    }
+                }
+            }
+            let Some((_, _, foot)) = best else {
+                return report;
+            };
+            let leg = strut_voxels(geom, &cross, &routes.path(foot, |_| true), &solid);
+            report.cost_px += strut_pixels(geom, &leg, views, targets, &cover.free);
+            report.leg_voxels += build_strut(occupancy, &leg);
+            report.legs += 1;
+        }
+    }
+
+    #[test]
+    fn the_search_that_stops_early_chooses_the_legs_a_full_scan_chooses() {
+        let (g, views) = setup();
+        // Designs on one post (touching), a floating slab, an L of two arms on one post and
+        // a slab with a notch hanging over one side; the margins from easy to unreachable,
+        // so that standing feet, gain-per-cost feet and tripods are all chosen.
+        let designs = [
+            vec![([4, 12, 8], [19, 17, 15]), ([4, 4, 8], [5, 11, 9])],
+            vec![([5, 6, 5], [18, 10, 18])],
+            vec![
+                ([3, 10, 3], [20, 13, 6]),
+                ([3, 10, 3], [6, 13, 20]),
+                ([18, 4, 4], [19, 9, 5]),
+            ],
+            vec![([2, 8, 6], [21, 12, 12]), ([10, 5, 9], [11, 7, 10])],
+        ];
+        let mut chosen = 0;
+        for (d, parts) in designs.iter().enumerate() {
+            let design = boxes(&g, parts);
+            let t = [0, 1].map(|v| target_of(&g, &design, &views, v));
+            for floor in [None, Some(0)] {
+                for margin in [1.0, 3.0, 6.0, 40.0] {
+                    for max_legs in [1, 3] {
+                        let set = LegSettings {
+                            floor,
+                            margin_voxels: margin,
+                            max_legs,
+                            ..SET
+                        };
+                        let mut fast = occupancy(&design);
+                        let mut full = fast.clone();
+                        let a = add_legs(&g, &mut fast, &views, [&t[0], &t[1]], &set);
+                        let b = add_legs_by_full_scan(&g, &mut full, &views, [&t[0], &t[1]], &set);
+                        assert_eq!(a, b, "design {d}, floor {floor:?}, margin {margin}");
+                        assert!(fast == full, "design {d}, floor {floor:?}, margin {margin}");
+                        chosen += a.legs;
+                    }
+                }
+            }
+        }
+        assert!(chosen > 20, "{chosen} legs in all: the cases must add legs");
     }
 }
