@@ -87,14 +87,27 @@ fn voxel_at(geom: &GridGeometry, p: Vec3) -> Option<usize> {
 }
 
 /// Per pixel of a `width` × `height` view, the first two distinct labels its ray meets
-/// (0: none), marching half-voxel steps through the grid.
+/// (0: none), marching half-voxel steps through the grid. `within`: the voxel box (lowest
+/// and highest corner, inclusive) outside which every label is 0, so that samples outside
+/// it need no lookup; `one_label`: no label but 0 and 1 occurs, so a ray ends at its first
+/// hit. Both only save work: every sample the march makes lies where it would without them.
 fn labels_seen(
     geom: &GridGeometry,
     labels: &[u32],
     view: &DesignView,
-    width: usize,
-    height: usize,
+    (width, height): (usize, usize),
+    within: Option<([usize; 3], [usize; 3])>,
+    one_label: bool,
 ) -> Vec<[u32; 2]> {
+    // The box in world units, a voxel wider on every side, so that rounding in the ray's
+    // box test cannot drop a sample that falls in it.
+    let world_box = within.map(|(lo, hi)| {
+        let corner = |c: [usize; 3], d: f32| {
+            geom.min
+                + (Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32) + Vec3::splat(d)) * geom.voxel
+        };
+        (corner(lo, -1.0), corner(hi, 2.0))
+    });
     (0..width * height)
         .into_par_iter()
         .map(|k| {
@@ -103,14 +116,34 @@ fn labels_seen(
             let Some((t0, t1)) = geom.ray_span(ray.origin, ray.dir) else {
                 return seen;
             };
+            // Where the ray may meet a label: inside the box.
+            let (from, to) = match world_box {
+                None => (t0, t1),
+                Some((lo, hi)) => {
+                    let inv = ray.dir.recip();
+                    let (a, b) = ((lo - ray.origin) * inv, (hi - ray.origin) * inv);
+                    let (near, far) = (a.min(b).max_element(), a.max(b).min_element());
+                    if far <= near {
+                        return seen;
+                    }
+                    (near, far)
+                }
+            };
             let step = 0.5 * geom.voxel;
             let mut t = t0 + 0.5 * step;
-            while t < t1 {
+            // The samples before the box, stepped as the full march steps them.
+            while t < t1 && t < from {
+                t += step;
+            }
+            while t < t1 && t <= to {
                 if let Some(i) = voxel_at(geom, ray.origin + ray.dir * t) {
                     let l = labels[i];
                     if l > 0 && l != seen[0] {
                         if seen[0] == 0 {
                             seen[0] = l;
+                            if one_label {
+                                break;
+                            }
                         } else {
                             seen[1] = l;
                             break;
@@ -122,6 +155,26 @@ fn labels_seen(
             seen
         })
         .collect()
+}
+
+/// The voxel box (lowest and highest corner) holding every voxel `member` accepts; none
+/// when it accepts none.
+fn bounding_box(
+    geom: &GridGeometry,
+    member: impl Fn(usize) -> bool,
+) -> Option<([usize; 3], [usize; 3])> {
+    let mut lo = [usize::MAX; 3];
+    let mut hi = [0usize; 3];
+    let mut any = false;
+    for i in (0..geom.len()).filter(|&i| member(i)) {
+        let c = geom.coords(i);
+        for a in 0..3 {
+            lo[a] = lo[a].min(c[a]);
+            hi[a] = hi[a].max(c[a]);
+        }
+        any = true;
+    }
+    any.then_some((lo, hi))
 }
 
 /// Marches every pixel's ray of both views through the labelled grid and records which
@@ -137,7 +190,7 @@ pub(super) fn coverage(
     let mut unique_false = vec![0.0f32; parts + 1];
     let free = [0, 1].map(|v| {
         let (w, h) = (targets[v].width as usize, targets[v].height as usize);
-        let hits = labels_seen(geom, labels, &views[v], w, h);
+        let hits = labels_seen(geom, labels, &views[v], (w, h), None, parts == 1);
         let mask = &targets[v].mask;
         for (k, s) in hits.iter().enumerate() {
             if s[0] > 0 && s[1] == 0 {
@@ -169,10 +222,14 @@ pub(super) fn strut_pixels(
     targets: [&Target; 2],
     free: &[Vec<bool>; 2],
 ) -> f32 {
+    // A strut is a few hundred voxels: most rays miss its box.
+    let Some(within) = bounding_box(geom, |i| strut[i] > 0) else {
+        return 0.0;
+    };
     (0..2)
         .map(|v| {
             let (w, h) = (targets[v].width as usize, targets[v].height as usize);
-            labels_seen(geom, strut, &views[v], w, h)
+            labels_seen(geom, strut, &views[v], (w, h), Some(within), true)
                 .iter()
                 .zip(&free[v])
                 .filter(|(s, &f)| s[0] > 0 && !f)
