@@ -54,6 +54,7 @@ fn nearest_colours(
     let w = camera.width as usize;
     let placed: Vec<Vec3> = mesh.positions.iter().map(|&p| place(p)).collect();
     let hits = nearest_hits(camera, mesh, &placed, &place);
+    let prepared = camera.prepared();
     let grey = [0.5f32; 3];
     hits.into_iter()
         .enumerate()
@@ -69,7 +70,7 @@ fn nearest_colours(
             let [a, b, c] = tri.map(|v| placed[v as usize]);
             let (e1, e2) = (b - a, c - a);
             let n = e1.cross(e2);
-            let ray = camera.generate_ray((pixel % w) as f32 + 0.5, (pixel / w) as f32 + 0.5);
+            let ray = prepared.generate_ray((pixel % w) as f32 + 0.5, (pixel / w) as f32 + 0.5);
             let d = ray.at(t_hit) - a;
             let nn = n.dot(n);
             let wb = (d.cross(e2).dot(n) / nn).clamp(0.0, 1.0);

@@ -85,41 +85,23 @@ impl Camera {
     /// The ray through the film position (`px`, `py`) in pixels: x in [0, width] to the
     /// right, y in [0, height] downwards; pixel (i, j) covers [i, i+1] × [j, j+1].
     pub fn generate_ray(&self, px: f32, py: f32) -> Ray {
-        let b = self.basis();
-        let (hx, hy) = self.half_extents();
-        let sx = (2.0 * px / self.width as f32 - 1.0) * hx;
-        let sy = (1.0 - 2.0 * py / self.height as f32) * hy;
-        match self.projection {
-            Projection::Perspective => Ray {
-                origin: self.position,
-                dir: (b.forward + sx * b.right + sy * b.up).normalize(),
-            },
-            Projection::Orthographic => Ray {
-                origin: self.position + sx * b.right + sy * b.up,
-                dir: b.forward,
-            },
-        }
+        self.prepared().generate_ray(px, py)
     }
 
     /// Film position (in pixels, as [`Camera::generate_ray`] takes them) of a point, or `None`
     /// when it lies behind the camera.
     pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
-        let b = self.basis();
-        let (hx, hy) = self.half_extents();
-        let rel = p - self.position;
-        let depth = rel.dot(b.forward);
-        let (sx, sy) = match self.projection {
-            Projection::Perspective => {
-                if depth <= 1e-9 {
-                    return None;
-                }
-                (rel.dot(b.right) / depth, rel.dot(b.up) / depth)
-            }
-            Projection::Orthographic => (rel.dot(b.right), rel.dot(b.up)),
-        };
-        let px = (sx / hx + 1.0) * 0.5 * self.width as f32;
-        let py = (1.0 - sy / hy) * 0.5 * self.height as f32;
-        Some((px, py))
+        self.prepared().project(p)
+    }
+
+    /// This camera with its frame and image-plane extents worked out once, for callers that
+    /// project or generate many points or rays.
+    pub fn prepared(&self) -> PreparedCamera {
+        PreparedCamera {
+            camera: *self,
+            basis: self.basis(),
+            half: self.half_extents(),
+        }
     }
 
     /// Width in metres that the view covers at distance `d` along the optical axis.
@@ -128,6 +110,66 @@ impl Camera {
             Projection::Perspective => 2.0 * d * (self.fov_x_deg.to_radians() * 0.5).tan(),
             Projection::Orthographic => self.ortho_width,
         }
+    }
+}
+
+/// A [`Camera`] with its frame and image-plane extents worked out once. Projecting a point
+/// or generating a ray needs both, which take two normalisations, a cross product and a
+/// tangent: the rasterisers and the optimizer's ray batches call them per vertex, pixel or
+/// ray. The arithmetic is [`Camera`]'s own (its methods call these), so the values are the
+/// same bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreparedCamera {
+    camera: Camera,
+    basis: CameraBasis,
+    half: (f32, f32),
+}
+
+impl PreparedCamera {
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// [`Camera::generate_ray`].
+    #[inline]
+    pub fn generate_ray(&self, px: f32, py: f32) -> Ray {
+        let c = &self.camera;
+        let b = &self.basis;
+        let (hx, hy) = self.half;
+        let sx = (2.0 * px / c.width as f32 - 1.0) * hx;
+        let sy = (1.0 - 2.0 * py / c.height as f32) * hy;
+        match c.projection {
+            Projection::Perspective => Ray {
+                origin: c.position,
+                dir: (b.forward + sx * b.right + sy * b.up).normalize(),
+            },
+            Projection::Orthographic => Ray {
+                origin: c.position + sx * b.right + sy * b.up,
+                dir: b.forward,
+            },
+        }
+    }
+
+    /// [`Camera::project`].
+    #[inline]
+    pub fn project(&self, p: Vec3) -> Option<(f32, f32)> {
+        let c = &self.camera;
+        let b = &self.basis;
+        let (hx, hy) = self.half;
+        let rel = p - c.position;
+        let depth = rel.dot(b.forward);
+        let (sx, sy) = match c.projection {
+            Projection::Perspective => {
+                if depth <= 1e-9 {
+                    return None;
+                }
+                (rel.dot(b.right) / depth, rel.dot(b.up) / depth)
+            }
+            Projection::Orthographic => (rel.dot(b.right), rel.dot(b.up)),
+        };
+        let px = (sx / hx + 1.0) * 0.5 * c.width as f32;
+        let py = (1.0 - sy / hy) * 0.5 * c.height as f32;
+        Some((px, py))
     }
 }
 

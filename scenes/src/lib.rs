@@ -50,7 +50,7 @@ mod visibility;
 
 pub use albedo::mesh_albedo;
 pub use angles::{centre_angle, sample_angles, ViewerAngle};
-pub use camera::{Camera, CameraBasis, Projection, Ray};
+pub use camera::{Camera, CameraBasis, PreparedCamera, Projection, Ray};
 pub use checks::{check_angle, check_scene, AngleCheck, CheckReport, Warning};
 pub use error::{FieldProblem, SceneError};
 pub use geometry::{reflect_direction, reflect_point, MirrorPlane};

@@ -50,12 +50,13 @@ pub(crate) fn mirror_pixels_open(scene: &Scene, camera: &Camera, mesh: &Triangle
     let plane = scene.mirror_plane();
     let blocked = rasterise(camera, mesh, |p| p);
     let width = camera.width;
+    let prepared = camera.prepared();
     blocked
         .iter()
         .enumerate()
         .map(|(i, &blocked)| {
             let (x, y) = (i as u32 % width, i as u32 / width);
-            let ray = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+            let ray = prepared.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
             let on_disk = plane
                 .intersect_plane(ray.origin, ray.dir)
                 .is_some_and(|t| (ray.at(t) - plane.center).length() <= plane.radius);
@@ -83,10 +84,11 @@ pub(crate) fn for_each_covered_pixel(
     mut visit: impl FnMut(usize, usize, usize),
 ) {
     let (w, h) = (camera.width as usize, camera.height as usize);
+    let prepared = camera.prepared();
     let projected: Vec<Option<(f32, f32)>> = mesh
         .positions
         .iter()
-        .map(|&p| camera.project(place(p)))
+        .map(|&p| prepared.project(place(p)))
         .collect();
     for (t, tri) in mesh.triangles.iter().enumerate() {
         let [Some(a), Some(b), Some(c)] = tri.map(|v| projected[v as usize]) else {

@@ -77,10 +77,11 @@ pub(crate) fn nearest_hits(
 ) -> Vec<(f32, u32)> {
     let (w, h) = (camera.width as usize, camera.height as usize);
     let mut nearest = vec![(f32::INFINITY, u32::MAX); w * h];
+    let prepared = camera.prepared();
     for_each_covered_pixel(camera, mesh, place, |t, x, y| {
         let [a, b, c] = mesh.triangles[t].map(|v| placed[v as usize]);
         let n = (b - a).cross(c - a);
-        let ray = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+        let ray = prepared.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
         let denom = n.dot(ray.dir);
         if denom.abs() < 1e-20 {
             return;
@@ -110,11 +111,12 @@ fn visible(
         .map(|(t, _)| t)
         .collect();
     let forward = camera.basis().forward;
+    let prepared = camera.prepared();
     placed
         .iter()
         .zip(normals)
         .map(|(&p, &n)| {
-            let (px, py) = camera.project(p)?;
+            let (px, py) = prepared.project(p)?;
             if px < 0.0 || py < 0.0 || px >= w as f32 || py >= h as f32 {
                 return None;
             }

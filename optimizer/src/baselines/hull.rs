@@ -14,11 +14,11 @@ use rayon::prelude::*;
 
 fn pixel_of(view: &DesignView, p: Vec3) -> Option<usize> {
     let (px, py) = view.project(p)?;
-    let (w, h) = (view.camera.width as f32, view.camera.height as f32);
+    let (w, h) = (view.camera().width as f32, view.camera().height as f32);
     if px < 0.0 || py < 0.0 || px >= w || py >= h {
         return None;
     }
-    Some(py as usize * view.camera.width as usize + px as usize)
+    Some(py as usize * view.camera().width as usize + px as usize)
 }
 
 /// Voxels of `region` whose centre projects into `mask` in `view`: the view's cone.

@@ -176,7 +176,7 @@ pub struct ShadowArt {
 
 /// Pixels of `view` whose ray, marched half a voxel a step, meets a voxel of `cone`.
 fn support(geom: &GridGeometry, cone: &[bool], view: &DesignView) -> Vec<bool> {
-    let (w, h) = (view.camera.width as usize, view.camera.height as usize);
+    let (w, h) = (view.camera().width as usize, view.camera().height as usize);
     let n = geom.n as f32;
     let step = 0.5 * geom.voxel;
     (0..w * h)
@@ -310,7 +310,7 @@ fn consistency(
     let mut inconsistent = [0; 2];
     for v in 0..2 {
         let view = &views[v];
-        let (w, h) = (view.camera.width as usize, view.camera.height as usize);
+        let (w, h) = (view.camera().width as usize, view.camera().height as usize);
         let supported = support(geom, &cones[1 - v], view);
         if !supported.iter().any(|&s| s) {
             return Err(DesignError::Mesh(format!(

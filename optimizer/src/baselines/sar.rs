@@ -139,7 +139,7 @@ fn render_view(
     cfg: &SarConfig,
     grad_out: Option<&mut [f32]>,
 ) -> f32 {
-    let (w, h) = (view.camera.width as usize, view.camera.height as usize);
+    let (w, h) = (view.camera().width as usize, view.camera().height as usize);
     let pixels = (w * h) as f32;
     let step = cfg.step_fraction * geom.voxel * geom.n as f32;
     let c = cfg.silhouette_colour;
@@ -309,13 +309,7 @@ mod tests {
             width: 16,
             height: 16,
         };
-        (
-            geom,
-            DesignView {
-                camera,
-                mirror: None,
-            },
-        )
+        (geom, DesignView::new(camera, None))
     }
 
     fn mask(w: usize, h: usize, f: impl Fn(usize, usize) -> bool) -> Vec<f32> {

@@ -11,7 +11,7 @@ use crate::grid::GridGeometry;
 use glam::Vec3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use scenes::{Camera, MirrorPlane, Ray, Scene, ViewerAngle};
+use scenes::{Camera, MirrorPlane, PreparedCamera, Ray, Scene, ViewerAngle};
 
 /// Index of the direct view and the mirror view in per-view arrays.
 pub const DIRECT: usize = 0;
@@ -20,11 +20,23 @@ pub const MIRROR: usize = 1;
 /// A design view: a camera, reflected by the mirror for the mirror view.
 #[derive(Debug, Clone, Copy)]
 pub struct DesignView {
-    pub camera: Camera,
+    /// The camera with its frame worked out once (every ray and projection needs it).
+    camera: PreparedCamera,
     pub mirror: Option<MirrorPlane>,
 }
 
 impl DesignView {
+    pub fn new(camera: Camera, mirror: Option<MirrorPlane>) -> Self {
+        DesignView {
+            camera: camera.prepared(),
+            mirror,
+        }
+    }
+
+    pub fn camera(&self) -> &Camera {
+        self.camera.camera()
+    }
+
     pub fn ray(&self, px: f32, py: f32) -> Ray {
         let r = self.camera.generate_ray(px, py);
         match &self.mirror {
@@ -59,14 +71,8 @@ pub fn design_views(
         c.height = height;
     }
     [
-        DesignView {
-            camera: direct,
-            mirror: None,
-        },
-        DesignView {
-            camera: mirror,
-            mirror: Some(scene.mirror_plane()),
-        },
+        DesignView::new(direct, None),
+        DesignView::new(mirror, Some(scene.mirror_plane())),
     ]
 }
 
@@ -204,16 +210,16 @@ pub fn sample_batch_angles(
         for at_angle in views {
             let view = &at_angle[v];
             let group_start = out.len();
-            let (w, h) = (view.camera.width as f32, view.camera.height as f32);
+            let (w, h) = (view.camera().width as f32, view.camera().height as f32);
             for j in 0..side {
                 for i in 0..side {
                     let px = (i as f32 + rng.random::<f32>()) / side as f32 * w;
                     let py = (j as f32 + rng.random::<f32>()) / side as f32 * h;
                     let offset = if jitter { rng.random::<f32>() } else { 0.5 };
-                    let pxi = (px as u32).min(view.camera.width - 1);
-                    let pyi = (py as u32).min(view.camera.height - 1);
+                    let pxi = (px as u32).min(view.camera().width - 1);
+                    let pyi = (py as u32).min(view.camera().height - 1);
                     let ray = view.ray(px, py);
-                    out.pixel.push(pyi * view.camera.width + pxi);
+                    out.pixel.push(pyi * view.camera().width + pxi);
                     out.view.push(v as u8);
                     out.points.push(ray_points(geom, &ray, spacing, offset));
                 }
@@ -226,7 +232,7 @@ pub fn sample_batch_angles(
 
 /// Every pixel centre of one view, row-major, no jitter.
 pub fn full_image(view: &DesignView, geom: &GridGeometry, spacing: f32, y: u32) -> Vec<RayPoints> {
-    (0..view.camera.width)
+    (0..view.camera().width)
         .map(|x| {
             let ray = view.ray(x as f32 + 0.5, y as f32 + 0.5);
             ray_points(geom, &ray, spacing, 0.5)

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 /// Renders one view: `width × height` pixels, row-major, row 0 at the top.
 pub fn render_view(vol: &Volume, view: &DesignView, spacing: f32, s: &MarchSettings) -> Vec<Pixel> {
-    let (w, h) = (view.camera.width as usize, view.camera.height as usize);
+    let (w, h) = (view.camera().width as usize, view.camera().height as usize);
     let mut out = vec![Pixel::default(); w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         let rays = full_image(view, vol.geom, spacing, y as u32);
