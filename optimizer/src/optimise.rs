@@ -446,7 +446,9 @@ fn render_and_backpropagate(
     });
     let batch = &ws.batch;
     let t0 = phases::lap(Phase::Sample, t0);
-    let pixels = ws.renderer.forward(&vols, batch, settings);
+    // The colour loss reads only the pixels inside each view's target.
+    let masks = need_colour.then(|| [0, 1].map(|v| problem.targets[v].mask.as_slice()));
+    let pixels = ws.renderer.forward(&vols, batch, settings, masks);
     let t0 = phases::lap(Phase::Forward, t0);
 
     // Pixel losses per view and angle, each angle weighted by the robust objective.

@@ -22,9 +22,13 @@ pub struct PointGrad {
     pub pos: [f32; 3],
     pub density: f32,
     pub colour: [f32; 3],
-    /// Which colour field the point's colour came from.
+    /// Which colour field the point's colour came from; [`NO_COLOUR`]: none (its colour
+    /// gradient is 0, and the scatter skips it).
     pub field: u8,
 }
+
+/// [`PointGrad::field`] of a point whose colour gradient is 0.
+pub const NO_COLOUR: u8 = u8::MAX;
 
 #[derive(Debug, Default)]
 pub struct GradBuckets {
@@ -133,7 +137,7 @@ impl GradBuckets {
                             if with_density {
                                 dens[idx - lo] += g.density * w;
                             }
-                            if with_colour {
+                            if with_colour && g.field != NO_COLOUR {
                                 let c = &mut cols[g.field as usize][idx - lo];
                                 c[0] += g.colour[0] * w;
                                 c[1] += g.colour[1] * w;
