@@ -3,6 +3,7 @@
 //! `(x, y, z)` at `u = (x, y, z)`, so trilinear lookups are valid for `u ∈ [0, N−1]³`.
 
 use glam::Vec3;
+use rayon::prelude::*;
 use scenes::Scene;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -134,6 +135,68 @@ impl GridGeometry {
         }
         out
     }
+}
+
+/// Marks as occupied (1) every empty (0) voxel of `solid` not 6-connected through empty
+/// voxels to the grid's border (IVP's interior and the mesh step's sealed cavities).
+///
+/// The voxels reached from the border are a set, whatever order the fill visits them in. The
+/// stack holds each voxel's coordinates packed in one word, so the fill computes no index
+/// divisions (three per voxel were most of its time: it visits every outside voxel).
+pub fn fill_enclosed(geom: &GridGeometry, solid: &mut [u8]) {
+    const OUTSIDE: u8 = 2;
+    const BITS: u32 = 21;
+    let n = geom.n;
+    debug_assert!(n < 1 << BITS);
+    let pack = |x: usize, y: usize, z: usize| (x | (y << BITS) | (z << (2 * BITS))) as u64;
+    let mask = (1usize << BITS) - 1;
+    let mut stack: Vec<u64> = Vec::new();
+    for z in 0..n {
+        for y in 0..n {
+            let row = (z * n + y) * n;
+            let edge_row = z == 0 || y == 0 || z + 1 == n || y + 1 == n;
+            for x in 0..n {
+                let i = row + x;
+                if solid[i] == 0 && (edge_row || x == 0 || x + 1 == n) {
+                    solid[i] = OUTSIDE;
+                    stack.push(pack(x, y, z));
+                }
+            }
+        }
+    }
+    let p = n * n;
+    while let Some(c) = stack.pop() {
+        let c = c as usize;
+        let (x, y, z) = (c & mask, (c >> BITS) & mask, c >> (2 * BITS));
+        let i = (z * n + y) * n + x;
+        let mut visit = |j: usize, x: usize, y: usize, z: usize| {
+            if solid[j] == 0 {
+                solid[j] = OUTSIDE;
+                stack.push(pack(x, y, z));
+            }
+        };
+        if x > 0 {
+            visit(i - 1, x - 1, y, z);
+        }
+        if x + 1 < n {
+            visit(i + 1, x + 1, y, z);
+        }
+        if y > 0 {
+            visit(i - n, x, y - 1, z);
+        }
+        if y + 1 < n {
+            visit(i + n, x, y + 1, z);
+        }
+        if z > 0 {
+            visit(i - p, x, y, z - 1);
+        }
+        if z + 1 < n {
+            visit(i + p, x, y, z + 1);
+        }
+    }
+    solid
+        .par_iter_mut()
+        .for_each(|v| *v = (*v != OUTSIDE) as u8);
 }
 
 #[cfg(test)]

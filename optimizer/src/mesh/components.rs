@@ -1,6 +1,6 @@
 //! 26-connected components of a voxel set.
 
-use crate::grid::GridGeometry;
+use crate::grid::{fill_enclosed, GridGeometry};
 
 /// Labels (0: not in the set, 1..=k: component) and the size of each component (index 0 is
 /// unused), 26-connected. Components are numbered in scan order of their first voxel.
@@ -81,19 +81,17 @@ pub fn label_components_with(
 /// face-adjacent empty voxels are never separated by the extracted surface, so every void the
 /// surface would seal is found. Returns the number of voxels filled.
 pub fn fill_cavities(geom: &GridGeometry, occupancy: &mut [f32], iso: f32) -> usize {
-    let empty: Vec<bool> = occupancy.iter().map(|&o| o <= iso).collect();
-    let (labels, sizes) = label_components_with(geom, &empty, false);
-    let mut open = vec![false; sizes.len()];
-    let last = geom.n - 1;
-    for i in 0..geom.len() {
-        let c = geom.coords(i);
-        if labels[i] != 0 && c.iter().any(|&v| v == 0 || v == last) {
-            open[labels[i] as usize] = true;
-        }
-    }
+    // The empty voxels not reached from the border are the sealed ones, whatever order a
+    // fill visits them in: the flood from the border (`fill_enclosed`) finds the same set as
+    // labelling every empty component and keeping those that touch it, without labels.
+    let mut solid: Vec<u8> = occupancy
+        .iter()
+        .map(|&o| if o <= iso { 0 } else { 1 })
+        .collect();
+    fill_enclosed(geom, &mut solid);
     let mut filled = 0;
-    for (o, &l) in occupancy.iter_mut().zip(&labels) {
-        if l != 0 && !open[l as usize] {
+    for (o, &s) in occupancy.iter_mut().zip(&solid) {
+        if *o <= iso && s == 1 {
             *o = 1.0;
             filled += 1;
         }

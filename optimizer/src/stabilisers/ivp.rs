@@ -22,7 +22,7 @@
 
 use crate::error::{ConfigError, EVERY_AT_LEAST_ONE};
 use crate::field::DensityParams;
-use crate::grid::GridGeometry;
+use crate::grid::{fill_enclosed, GridGeometry};
 use crate::live::LiveSet;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -103,7 +103,7 @@ pub fn interior_mask(geom: &GridGeometry, occ: &[f32], cfg: &IvpConfig, out: &mu
     let n = geom.n;
     let r = cfg.kernel / 2;
     let mut a: Vec<u8> = occ.par_iter().map(|&o| (o > cfg.occupied) as u8).collect();
-    fill_cavities(geom, &mut a);
+    fill_enclosed(geom, &mut a);
     let mut b = vec![0u8; a.len()];
     // Along one axis with stride `stride`, over lines indexed by (line start) offsets.
     let erode = |src: &[u8], dst: &mut [u8], axis: usize| {
@@ -133,68 +133,6 @@ pub fn interior_mask(geom: &GridGeometry, occ: &[f32], cfg: &IvpConfig, out: &mu
     erode(&a, &mut b, 2);
     out.clear();
     out.par_extend(b.par_iter().map(|&v| v == 1));
-}
-
-/// Marks as occupied (1) every empty voxel not 6-connected through empty voxels to the
-/// grid's border.
-///
-/// The voxels reached from the border are a set, whatever order the fill visits them in. The
-/// stack holds each voxel's coordinates packed in one word, so the fill computes no index
-/// divisions (three per voxel were most of its time: it visits every outside voxel).
-fn fill_cavities(geom: &GridGeometry, solid: &mut [u8]) {
-    const OUTSIDE: u8 = 2;
-    const BITS: u32 = 21;
-    let n = geom.n;
-    debug_assert!(n < 1 << BITS);
-    let pack = |x: usize, y: usize, z: usize| (x | (y << BITS) | (z << (2 * BITS))) as u64;
-    let mask = (1usize << BITS) - 1;
-    let mut stack: Vec<u64> = Vec::new();
-    for z in 0..n {
-        for y in 0..n {
-            let row = (z * n + y) * n;
-            let edge_row = z == 0 || y == 0 || z + 1 == n || y + 1 == n;
-            for x in 0..n {
-                let i = row + x;
-                if solid[i] == 0 && (edge_row || x == 0 || x + 1 == n) {
-                    solid[i] = OUTSIDE;
-                    stack.push(pack(x, y, z));
-                }
-            }
-        }
-    }
-    let p = n * n;
-    while let Some(c) = stack.pop() {
-        let c = c as usize;
-        let (x, y, z) = (c & mask, (c >> BITS) & mask, c >> (2 * BITS));
-        let i = (z * n + y) * n + x;
-        let mut visit = |j: usize, x: usize, y: usize, z: usize| {
-            if solid[j] == 0 {
-                solid[j] = OUTSIDE;
-                stack.push(pack(x, y, z));
-            }
-        };
-        if x > 0 {
-            visit(i - 1, x - 1, y, z);
-        }
-        if x + 1 < n {
-            visit(i + 1, x + 1, y, z);
-        }
-        if y > 0 {
-            visit(i - n, x, y - 1, z);
-        }
-        if y + 1 < n {
-            visit(i + n, x, y + 1, z);
-        }
-        if z > 0 {
-            visit(i - p, x, y, z - 1);
-        }
-        if z + 1 < n {
-            visit(i + p, x, y, z + 1);
-        }
-    }
-    solid
-        .par_iter_mut()
-        .for_each(|v| *v = (*v != OUTSIDE) as u8);
 }
 
 /// The hard floor (`floor` mode; otherwise nothing): raises the logit of every internal voxel
@@ -424,7 +362,7 @@ mod tests {
                     })
                     .collect();
                 let (mut a, mut b) = (solid.clone(), solid.clone());
-                fill_cavities(&geom, &mut a);
+                fill_enclosed(&geom, &mut a);
                 fill_reference(&geom, &mut b);
                 assert_eq!(a, b, "grid {n}, share {share}");
                 filled += a.iter().zip(&solid).filter(|(x, y)| x != y).count();
