@@ -30,6 +30,31 @@ pub struct PointGrad {
 /// [`PointGrad::field`] of a point whose colour gradient is 0.
 pub const NO_COLOUR: u8 = u8::MAX;
 
+/// What the density scatter reads of a point (16 bytes).
+#[derive(Debug, Clone, Copy)]
+struct DensityGrad {
+    pos: [f32; 3],
+    density: f32,
+}
+
+/// What the colour scatter reads of a point that has a colour gradient.
+#[derive(Debug, Clone, Copy)]
+struct ColourGrad {
+    pos: [f32; 3],
+    colour: [f32; 3],
+    field: u8,
+}
+
+/// One chunk's points whose stencil touches each slab: every point's density gradient, and
+/// apart, the colour gradients of the points that have one (most rays lie outside the
+/// pictures, where the colour loss gives none). The density and colour sums are separate,
+/// so each keeps its (chunk, point) order.
+#[derive(Debug, Clone, Default)]
+pub struct ChunkBuckets {
+    density: Vec<Vec<DensityGrad>>,
+    colour: Vec<Vec<ColourGrad>>,
+}
+
 #[derive(Debug, Default)]
 pub struct GradBuckets {
     slab_z: usize,
@@ -37,8 +62,8 @@ pub struct GradBuckets {
     /// integer divisions.
     slab_shift: u32,
     slabs: usize,
-    /// `chunks[c][s]`: points of chunk `c` whose stencil touches slab `s`.
-    pub chunks: Vec<Vec<Vec<PointGrad>>>,
+    /// `chunks[c]`: points of chunk `c`, per slab their stencil touches.
+    pub chunks: Vec<ChunkBuckets>,
 }
 
 impl GradBuckets {
@@ -56,25 +81,42 @@ impl GradBuckets {
     pub fn prepare(&mut self, chunks: usize) {
         let slabs = self.slabs;
         self.chunks
-            .resize_with(chunks.max(self.chunks.len()), || vec![Vec::new(); slabs]);
+            .resize_with(chunks.max(self.chunks.len()), || ChunkBuckets {
+                density: vec![Vec::new(); slabs],
+                colour: vec![Vec::new(); slabs],
+            });
         for c in &mut self.chunks {
-            for b in c.iter_mut() {
-                b.clear();
-            }
+            c.density.iter_mut().for_each(Vec::clear);
+            c.colour.iter_mut().for_each(Vec::clear);
         }
     }
 
     /// Files a point in the bucket of every slab its stencil touches (`slab_shift` from
     /// [`GradBuckets::slab_shift`]).
     #[inline]
-    pub fn file(slab_shift: u32, n: usize, bucket: &mut [Vec<PointGrad>], g: PointGrad) {
+    pub fn file(slab_shift: u32, n: usize, bucket: &mut ChunkBuckets, g: PointGrad) {
         let z = g.pos[2].clamp(0.0, (n - 1) as f32);
         let z0 = (z as usize).min(n.saturating_sub(2));
         let s0 = z0 >> slab_shift;
         let s1 = (z0 + 1) >> slab_shift;
-        bucket[s0].push(g);
+        let d = DensityGrad {
+            pos: g.pos,
+            density: g.density,
+        };
+        bucket.density[s0].push(d);
         if s1 != s0 {
-            bucket[s1].push(g);
+            bucket.density[s1].push(d);
+        }
+        if g.field != NO_COLOUR {
+            let c = ColourGrad {
+                pos: g.pos,
+                colour: g.colour,
+                field: g.field,
+            };
+            bucket.colour[s0].push(c);
+            if s1 != s0 {
+                bucket.colour[s1].push(c);
+            }
         }
     }
 
@@ -119,26 +161,34 @@ impl GradBuckets {
             .for_each(|(s, (dens, cols))| {
                 let lo = s * slab_len;
                 let (z_lo, z_hi) = (s * self.slab_z, s * self.slab_z + dens.len() / plane);
-                for chunk in &self.chunks[..used_chunks] {
-                    for g in &chunk[s] {
-                        let st = stencil(geom, g.pos);
-                        // Corners 0–3 lie on plane base z, 4–7 on the next: which of the two
-                        // planes this slab holds (one test per plane, not per corner).
-                        let z0 = st.base[2];
-                        let first = if (z_lo..z_hi).contains(&z0) { 0 } else { 4 };
-                        let last = if (z_lo..z_hi).contains(&(z0 + 1)) {
-                            8
-                        } else {
-                            4
-                        };
-                        for j in first..last {
-                            let idx = st.index[j];
-                            let w = st.weight[j];
-                            if with_density {
-                                dens[idx - lo] += g.density * w;
+                // Corners 0–3 lie on plane base z, 4–7 on the next: which of the two planes
+                // this slab holds (one test per plane, not per corner).
+                let corners = |z0: usize| {
+                    let first = if (z_lo..z_hi).contains(&z0) { 0 } else { 4 };
+                    let last = if (z_lo..z_hi).contains(&(z0 + 1)) {
+                        8
+                    } else {
+                        4
+                    };
+                    first..last
+                };
+                if with_density {
+                    for chunk in &self.chunks[..used_chunks] {
+                        for g in &chunk.density[s] {
+                            let st = stencil(geom, g.pos);
+                            for j in corners(st.base[2]) {
+                                dens[st.index[j] - lo] += g.density * st.weight[j];
                             }
-                            if with_colour && g.field != NO_COLOUR {
-                                let c = &mut cols[g.field as usize][idx - lo];
+                        }
+                    }
+                }
+                if with_colour {
+                    for chunk in &self.chunks[..used_chunks] {
+                        for g in &chunk.colour[s] {
+                            let st = stencil(geom, g.pos);
+                            for j in corners(st.base[2]) {
+                                let w = st.weight[j];
+                                let c = &mut cols[g.field as usize][st.index[j] - lo];
                                 c[0] += g.colour[0] * w;
                                 c[1] += g.colour[1] * w;
                                 c[2] += g.colour[2] * w;
