@@ -99,6 +99,60 @@ pub fn add_legs(
     targets: [&Target; 2],
     set: &LegSettings,
 ) -> LegReport {
+    add_legs_choosing(geom, occupancy, views, targets, set, choose_feet)
+}
+
+/// What one pass of [`add_legs`] chooses its feet from.
+struct LegPass<'a> {
+    geom: &'a GridGeometry,
+    solid: &'a [bool],
+    /// The footprint's hull (empty: the design touches its floor nowhere), the centre of
+    /// mass and how far inside the hull it lies.
+    hull: &'a [DVec2],
+    com: DVec2,
+    inside: f64,
+    /// The layer where a leg's cross-section reaches the floor: routes enter no lower.
+    foot_y: usize,
+    /// How far the leg's cross-section reaches from its centre line, voxels.
+    reach: i64,
+    set: &'a LegSettings,
+}
+
+impl LegPass<'_> {
+    /// The layer whose voxels are the candidate feet.
+    fn foot_layer(&self) -> usize {
+        self.foot_y.min(self.geom.n - 1)
+    }
+
+    /// Routes from the design down towards the floor, each step costed by `costs`, until
+    /// `stop` (as [`Routes::search`]).
+    fn routes(
+        &self,
+        costs: &mut StrutCosts,
+        stop: impl FnMut(usize, [usize; 3], f32) -> bool,
+    ) -> Routes {
+        let (solid, geom) = (self.solid, self.geom);
+        Routes::search(
+            geom,
+            (0..geom.len()).filter(|&i| solid[i]),
+            |j, c| !solid[j] && inside_by(geom, c, self.reach) && c[1] >= self.foot_y,
+            |j, c| costs.node(j, c),
+            stop,
+        )
+        .0
+    }
+}
+
+/// [`add_legs`] with the feet of each pass chosen by `choose` (the routes and the feet to
+/// build legs to, several at once for a floating design; `None`: no foot helps).
+fn add_legs_choosing(
+    geom: &GridGeometry,
+    occupancy: &mut [f32],
+    views: &[DesignView; 2],
+    targets: [&Target; 2],
+    set: &LegSettings,
+    choose: impl Fn(&LegPass, &mut StrutCosts) -> Option<(Routes, Vec<usize>)>,
+) -> LegReport {
     let mut report = LegReport::default();
     let cross = ball(set.diameter_voxels);
     let r = reach(&cross);
@@ -117,8 +171,6 @@ pub fn add_legs(
         if report.stands || report.legs >= set.max_legs {
             return report;
         }
-        // Every route from the design down to the layer where a leg's cross-section reaches
-        // the lowest one.
         let labels: Vec<u32> = solid.iter().map(|&s| s as u32).collect();
         let cover = coverage(geom, &labels, 1, views, targets);
         let mut costs = StrutCosts::new(
@@ -130,103 +182,114 @@ pub fn add_legs(
             &cross,
             set.step_cost_px,
         );
-        let foot_y = lowest + r as usize;
-        let foot_layer = foot_y.min(geom.n - 1);
-        // A design that touches the floor nowhere: one leg at a time cannot be judged (any
-        // single foot leaves it tipping), so the legs are chosen together.
-        let floating = hull.is_empty();
-        let feet = FloorBlocks::new(geom.n);
-        // The search pops voxels by (cost, index) (`Routes::search`), so it can stop as soon
-        // as it has what the choice below needs, which is what a scan of the whole floor
-        // layer would choose. For a floating design, the first foot popped in each floor
-        // block is that block's cheapest, and the first `CANDIDATES` blocks so found are the
-        // cheapest blocks. For a touching one, the first foot popped that stands the design
-        // is the cheapest standing foot (ties to the lower index, as a scan in index
-        // order); when no column could stand it, the best gain per cost so far wins once no
-        // costlier foot could beat it, even with the largest gain of any column.
-        let mut block_seen = vec![false; feet.count()];
-        let mut candidates: Vec<usize> = Vec::new();
-        let n = geom.n;
-        // Per floor column (x + n z): how far inside the centre of mass would lie with a
-        // foot there (NaN where the floor voxel is solid or the design floats).
-        let mut with_foot = vec![f64::NAN; if floating { 0 } else { n * n }];
-        let (mut can_stand, mut largest_gain) = (false, 0.0f64);
-        for z in 0..if floating { 0 } else { n } {
-            for x in 0..n {
-                if solid[geom.index(x, foot_layer, z)] {
-                    continue;
-                }
-                let now = inside_with_column(&hull, com, [x, foot_layer, z]);
-                with_foot[x + n * z] = now;
-                if now > inside + 1e-9 {
-                    can_stand |= now >= set.margin_voxels;
-                    largest_gain = largest_gain.max(now - inside);
-                }
-            }
-        }
-        // (stands, score, foot): standing by least cost, else by gain per cost.
-        let mut best: Option<(bool, f64, usize)> = None;
-        let (routes, _) = Routes::search(
+        let pass = LegPass {
             geom,
-            (0..geom.len()).filter(|&i| solid[i]),
-            |j, c| !solid[j] && inside_by(geom, c, r) && c[1] >= foot_y,
-            |j, c| costs.node(j, c),
-            |i, c, d| {
-                if c[1] != foot_layer || solid[i] {
-                    return false;
-                }
-                if floating {
-                    let b = feet.block(c[0], c[2]);
-                    if !block_seen[b] {
-                        block_seen[b] = true;
-                        candidates.push(i);
-                    }
-                    return candidates.len() >= CANDIDATES;
-                }
-                let now = with_foot[c[0] + n * c[2]];
-                let cost = f64::from(d).max(1e-6);
-                if now > inside + 1e-9 {
-                    if now >= set.margin_voxels {
-                        best = Some((true, -cost, i));
-                        return true;
-                    }
-                    let score = (now - inside) / cost;
-                    if best.is_none_or(|b| score > b.1 || (score == b.1 && i < b.2)) {
-                        best = Some((false, score, i));
-                    }
-                }
-                !can_stand && best.is_some_and(|b| b.1 > largest_gain / cost)
-            },
-        );
-        if floating {
-            let cands: Vec<(f32, usize, DVec2)> = candidates
-                .iter()
-                .map(|&i| {
-                    let [x, _, z] = geom.coords(i);
-                    (routes.dist[i], i, DVec2::new(x as f64, z as f64))
-                })
-                .collect();
-            let feet = tripod(cands, com, set);
-            if feet.is_empty() {
-                return report;
-            }
-            for foot in feet {
-                let now: Vec<bool> = occupancy.iter().map(|&o| o > set.level).collect();
-                let leg = strut_voxels(geom, &cross, &routes.path(foot, |_| true), &now);
-                report.cost_px += strut_pixels(geom, &leg, views, targets, &cover.free);
-                report.leg_voxels += build_strut(occupancy, &leg);
-                report.legs += 1;
-            }
-            continue;
-        }
-        let Some((_, _, foot)) = best else {
+            solid: &solid,
+            hull: &hull,
+            com,
+            inside,
+            foot_y: lowest + r as usize,
+            reach: r,
+            set,
+        };
+        let Some((routes, feet)) = choose(&pass, &mut costs) else {
             return report;
         };
-        let leg = strut_voxels(geom, &cross, &routes.path(foot, |_| true), &solid);
-        report.cost_px += strut_pixels(geom, &leg, views, targets, &cover.free);
-        report.leg_voxels += build_strut(occupancy, &leg);
-        report.legs += 1;
+        for (k, &foot) in feet.iter().enumerate() {
+            // A pass's later legs see the earlier ones as part of the design.
+            let grown: Vec<bool>;
+            let now = if k == 0 {
+                &solid
+            } else {
+                grown = occupancy.iter().map(|&o| o > set.level).collect();
+                &grown
+            };
+            let leg = strut_voxels(geom, &cross, &routes.path(foot, |_| true), now);
+            report.cost_px += strut_pixels(geom, &leg, views, targets, &cover.free);
+            report.leg_voxels += build_strut(occupancy, &leg);
+            report.legs += 1;
+        }
     }
+}
+
+/// The feet of one pass: for a design that touches the floor nowhere, up to three chosen
+/// together ([`tripod`]: one leg at a time cannot be judged, any single foot leaves it
+/// tipping); otherwise the one foot that stands the design for the least cost, else the one
+/// that brings the centre of mass furthest inside per pixel of cost.
+///
+/// The search pops voxels by (cost, index) (`Routes::search`), so it stops as soon as it has
+/// what the choice needs, which is what a scan of the whole floor layer would choose. For a
+/// floating design, the first foot popped in each floor block is that block's cheapest, and
+/// the first [`CANDIDATES`] blocks so found are the cheapest blocks. For a touching one, the
+/// first foot popped that stands the design is the cheapest standing foot (ties to the lower
+/// index, as a scan in index order); when no column could stand it, the best gain per cost
+/// so far wins once no costlier foot could beat it, even with the largest gain of any
+/// column.
+fn choose_feet(pass: &LegPass, costs: &mut StrutCosts) -> Option<(Routes, Vec<usize>)> {
+    let (geom, solid, set) = (pass.geom, pass.solid, pass.set);
+    let (inside, n, foot_layer) = (pass.inside, geom.n, pass.foot_layer());
+    let floating = pass.hull.is_empty();
+    let blocks = FloorBlocks::new(n);
+    let mut block_seen = vec![false; blocks.count()];
+    let mut candidates: Vec<usize> = Vec::new();
+    // Per floor column (x + n z): how far inside the centre of mass would lie with a foot
+    // there (NaN where the floor voxel is solid or the design floats).
+    let mut with_foot = vec![f64::NAN; if floating { 0 } else { n * n }];
+    let (mut can_stand, mut largest_gain) = (false, 0.0f64);
+    for z in 0..if floating { 0 } else { n } {
+        for x in 0..n {
+            if solid[geom.index(x, foot_layer, z)] {
+                continue;
+            }
+            let now = inside_with_column(pass.hull, pass.com, [x, foot_layer, z]);
+            with_foot[x + n * z] = now;
+            if now > inside + 1e-9 {
+                can_stand |= now >= set.margin_voxels;
+                largest_gain = largest_gain.max(now - inside);
+            }
+        }
+    }
+    // (stands, score, foot): standing by least cost, else by gain per cost.
+    let mut best: Option<(bool, f64, usize)> = None;
+    let routes = pass.routes(costs, |i, c, d| {
+        if c[1] != foot_layer || solid[i] {
+            return false;
+        }
+        if floating {
+            let b = blocks.block(c[0], c[2]);
+            if !block_seen[b] {
+                block_seen[b] = true;
+                candidates.push(i);
+            }
+            return candidates.len() >= CANDIDATES;
+        }
+        let now = with_foot[c[0] + n * c[2]];
+        let cost = f64::from(d).max(1e-6);
+        if now > inside + 1e-9 {
+            if now >= set.margin_voxels {
+                best = Some((true, -cost, i));
+                return true;
+            }
+            let score = (now - inside) / cost;
+            if best.is_none_or(|b| score > b.1 || (score == b.1 && i < b.2)) {
+                best = Some((false, score, i));
+            }
+        }
+        !can_stand && best.is_some_and(|b| b.1 > largest_gain / cost)
+    });
+    let feet = if floating {
+        let cands = candidates
+            .iter()
+            .map(|&i| {
+                let [x, _, z] = geom.coords(i);
+                (routes.dist[i], i, DVec2::new(x as f64, z as f64))
+            })
+            .collect();
+        tripod(cands, pass.com, set)
+    } else {
+        best.map(|b| vec![b.2]).unwrap_or_default()
+    };
+    (!feet.is_empty()).then_some((routes, feet))
 }
 
 /// How far inside the hull of `hull`'s points and the column at (x, z) of `c` the centre of
@@ -400,90 +463,35 @@ mod tests {
         assert!(r.inside_before > 4.0);
     }
 
-    /// The leg choice as it was before the search stopped early: the whole search, then a
-    /// scan of the floor layer (and, floating, of its blocks), in index order.
-    fn add_legs_by_full_scan(
-        geom: &GridGeometry,
-        occupancy: &mut [f32],
-        views: &[DesignView; 2],
-        targets: [&Target; 2],
-        set: &LegSettings,
-    ) -> LegReport {
-        let mut report = LegReport::default();
-        let cross = ball(set.diameter_voxels);
-        let r = reach(&cross);
-        loop {
-            let solid: Vec<bool> = occupancy.iter().map(|&o| o > set.level).collect();
-            let Some((hull, com, lowest)) = footprint(geom, &solid, set.band_layers, set.floor)
-            else {
-                return report;
-            };
-            let inside = inside_distance(&hull, com);
-            if report.legs == 0 {
-                report.inside_before = inside;
-            }
-            report.inside_after = inside;
-            report.stands = inside >= set.margin_voxels;
-            if report.stands || report.legs >= set.max_legs {
-                return report;
-            }
-            let labels: Vec<u32> = solid.iter().map(|&s| s as u32).collect();
-            let cover = coverage(geom, &labels, 1, views, targets);
-            let mut costs = StrutCosts::new(
-                geom,
-                &solid,
-                views,
-                targets,
-                &cover.free,
-                &cross,
-                set.step_cost_px,
-            );
-            let foot_y = lowest + r as usize;
-            let y = foot_y.min(geom.n - 1);
-            let (routes, _) = Routes::search(
-                geom,
-                (0..geom.len()).filter(|&i| solid[i]),
-                |j, c| !solid[j] && inside_by(geom, c, r) && c[1] >= foot_y,
-                |j, c| costs.node(j, c),
-                |_, _, _| false,
-            );
-            let n = geom.n;
-            if hull.is_empty() {
-                let blocks = FloorBlocks::new(n);
-                let mut cheapest: Vec<Option<(f32, usize, DVec2)>> = vec![None; blocks.count()];
-                for z in 0..n {
-                    for x in 0..n {
-                        let i = geom.index(x, y, z);
-                        if !routes.dist[i].is_finite() || solid[i] {
-                            continue;
-                        }
-                        let b = blocks.block(x, z);
-                        if cheapest[b].is_none_or(|c| routes.dist[i] < c.0) {
-                            cheapest[b] = Some((routes.dist[i], i, DVec2::new(x as f64, z as f64)));
-                        }
+    /// The feet as they were chosen before the search stopped early: the whole search, then
+    /// a scan of the floor layer (and, floating, of its blocks), in index order.
+    fn choose_by_full_scan(pass: &LegPass, costs: &mut StrutCosts) -> Option<(Routes, Vec<usize>)> {
+        let (geom, solid, set) = (pass.geom, pass.solid, pass.set);
+        let (n, y, inside) = (geom.n, pass.foot_layer(), pass.inside);
+        let routes = pass.routes(costs, |_, _, _| false);
+        let reached = |i: usize| routes.dist[i].is_finite() && !solid[i];
+        let feet = if pass.hull.is_empty() {
+            let blocks = FloorBlocks::new(n);
+            let mut cheapest: Vec<Option<(f32, usize, DVec2)>> = vec![None; blocks.count()];
+            for z in 0..n {
+                for x in 0..n {
+                    let i = geom.index(x, y, z);
+                    let b = blocks.block(x, z);
+                    if reached(i) && cheapest[b].is_none_or(|c| routes.dist[i] < c.0) {
+                        cheapest[b] = Some((routes.dist[i], i, DVec2::new(x as f64, z as f64)));
                     }
                 }
-                let feet = tripod(cheapest.into_iter().flatten().collect(), com, set);
-                if feet.is_empty() {
-                    return report;
-                }
-                for foot in feet {
-                    let now: Vec<bool> = occupancy.iter().map(|&o| o > set.level).collect();
-                    let leg = strut_voxels(geom, &cross, &routes.path(foot, |_| true), &now);
-                    report.cost_px += strut_pixels(geom, &leg, views, targets, &cover.free);
-                    report.leg_voxels += build_strut(occupancy, &leg);
-                    report.legs += 1;
-                }
-                continue;
             }
+            tripod(cheapest.into_iter().flatten().collect(), pass.com, set)
+        } else {
             let mut best: Option<(bool, f64, usize)> = None;
             for z in 0..n {
                 for x in 0..n {
                     let i = geom.index(x, y, z);
-                    if !routes.dist[i].is_finite() || solid[i] {
+                    if !reached(i) {
                         continue;
                     }
-                    let now = inside_with_column(&hull, com, [x, y, z]);
+                    let now = inside_with_column(pass.hull, pass.com, [x, y, z]);
                     if now <= inside + 1e-9 {
                         continue;
                     }
@@ -499,14 +507,9 @@ mod tests {
                     }
                 }
             }
-            let Some((_, _, foot)) = best else {
-                return report;
-            };
-            let leg = strut_voxels(geom, &cross, &routes.path(foot, |_| true), &solid);
-            report.cost_px += strut_pixels(geom, &leg, views, targets, &cover.free);
-            report.leg_voxels += build_strut(occupancy, &leg);
-            report.legs += 1;
-        }
+            best.map(|b| vec![b.2]).unwrap_or_default()
+        };
+        (!feet.is_empty()).then_some((routes, feet))
     }
 
     #[test]
@@ -541,7 +544,14 @@ mod tests {
                         let mut fast = occupancy(&design);
                         let mut full = fast.clone();
                         let a = add_legs(&g, &mut fast, &views, [&t[0], &t[1]], &set);
-                        let b = add_legs_by_full_scan(&g, &mut full, &views, [&t[0], &t[1]], &set);
+                        let b = add_legs_choosing(
+                            &g,
+                            &mut full,
+                            &views,
+                            [&t[0], &t[1]],
+                            &set,
+                            choose_by_full_scan,
+                        );
                         assert_eq!(a, b, "design {d}, floor {floor:?}, margin {margin}");
                         assert!(fast == full, "design {d}, floor {floor:?}, margin {margin}");
                         chosen += a.legs;
