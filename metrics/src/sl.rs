@@ -107,6 +107,42 @@ fn lattice(p: &[DVec3; 3], k: usize) -> impl Iterator<Item = DVec3> + '_ {
     })
 }
 
+/// `√d2 <= limit`, decided as that expression (a correctly rounded square root) decides it,
+/// but without the root where the squares are clearly apart: the root is taken only within
+/// a relative 1e-9 of the boundary, far wider than the rounding of `limit²` (about 1e-16).
+#[inline]
+fn within(d2: f64, limit: f64) -> bool {
+    if limit <= 0.0 {
+        return d2.sqrt() <= limit;
+    }
+    let l2 = limit * limit;
+    if d2 < l2 * (1.0 - 1e-9) {
+        true
+    } else if d2 > l2 * (1.0 + 1e-9) {
+        false
+    } else {
+        d2.sqrt() <= limit
+    }
+}
+
+/// `√d2 + reach <= r`, decided as that expression decides it (see [`within`]). The squares
+/// decide only when `r − reach` is at least 1e-5 of `r`: then the 5e-10 relative margin of
+/// the roots is far wider than the roundings of the sum and the difference (about 4e-16 r).
+#[inline]
+fn sphere_inside(d2: f64, reach: f64, r: f64) -> bool {
+    let limit = r - reach;
+    if limit > r * 1e-5 {
+        let l2 = limit * limit;
+        if d2 < l2 * (1.0 - 1e-9) {
+            return true;
+        }
+        if d2 > l2 * (1.0 + 1e-9) {
+            return false;
+        }
+    }
+    d2.sqrt() + reach <= r
+}
+
 fn subdivision(f: &Face, spacing: f64) -> usize {
     let longest = (0..3)
         .map(|i| (f.p[(i + 1) % 3] - f.p[i]).length())
@@ -128,7 +164,7 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
     };
     let faces: Vec<Face> = mesh
         .triangles
-        .iter()
+        .par_iter()
         .map(|t| {
             let p = t.map(|v| mesh.positions[v as usize].as_dvec3());
             let cross = (p[1] - p[0]).cross(p[2] - p[0]);
@@ -144,8 +180,9 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
         })
         .collect();
     out.degenerate_faces = faces.iter().filter(|f| f.normal.is_none()).count();
-    // Face adjacency through shared edges (compressed rows).
-    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); faces.len()];
+    // Face adjacency through shared edges, compressed rows: face `f`'s neighbours are
+    // `neighbours[first[f]..first[f + 1]]`, in edge order (the order the search visits).
+    let mut first = vec![0u32; faces.len() + 1];
     for e in &topo.edges {
         match e.faces.len() {
             1 => out.boundary_edges += 1,
@@ -153,36 +190,75 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
             _ => out.non_manifold_edges += 1,
         }
         for &a in &e.faces {
+            first[a as usize + 1] += e.faces.iter().filter(|&&b| b != a).count() as u32;
+        }
+    }
+    for f in 0..faces.len() {
+        first[f + 1] += first[f];
+    }
+    let mut neighbours = vec![0u32; first[faces.len()] as usize];
+    let mut filled: Vec<u32> = first[..faces.len()].to_vec();
+    for e in &topo.edges {
+        for &a in &e.faces {
             for &b in &e.faces {
                 if a != b {
-                    neighbours[a as usize].push(b);
+                    neighbours[filled[a as usize] as usize] = b;
+                    filled[a as usize] += 1;
                 }
             }
         }
     }
+    drop(filled);
     if !(r > 0.0 && r.is_finite()) {
         return out;
     }
     // Samples per face, face after face: face `f`'s are `samples[sample_start[f]..sample_start[f + 1]]`.
+    let sample_k: Vec<usize> = faces
+        .par_iter()
+        .map(|f| match f.normal {
+            Some(_) => subdivision(f, SAMPLE_SPACING * r),
+            None => 0,
+        })
+        .collect();
     let mut sample_start = Vec::with_capacity(faces.len() + 1);
-    let mut samples: Vec<DVec3> = Vec::new();
-    let mut sample_area = vec![0.0f64; faces.len()];
-    for (fi, f) in faces.iter().enumerate() {
-        sample_start.push(samples.len());
-        if f.normal.is_none() {
-            continue;
-        }
-        let k = subdivision(f, SAMPLE_SPACING * r);
-        sample_area[fi] = f.area / (k * k) as f64;
-        samples.extend(lattice(&f.p, k));
+    let mut total_samples = 0usize;
+    for &k in &sample_k {
+        sample_start.push(total_samples);
+        total_samples += k * k;
     }
-    sample_start.push(samples.len());
-    // Centres: (face, position, weight).
-    let centres: Vec<(u32, DVec3, f64)> = faces
+    sample_start.push(total_samples);
+    let mut samples = vec![DVec3::ZERO; total_samples];
+    {
+        // Each face writes its own slice of the samples, in parallel.
+        let mut rest: &mut [DVec3] = &mut samples;
+        let mut parts = Vec::with_capacity(faces.len());
+        for &k in &sample_k {
+            let (head, tail) = rest.split_at_mut(k * k);
+            parts.push(head);
+            rest = tail;
+        }
+        parts
+            .into_par_iter()
+            .zip(faces.par_iter().zip(sample_k.par_iter()))
+            .for_each(|(out, (f, &k))| {
+                if k > 0 {
+                    for (o, s) in out.iter_mut().zip(lattice(&f.p, k)) {
+                        *o = s;
+                    }
+                }
+            });
+    }
+    let sample_area: Vec<f64> = faces
         .iter()
+        .zip(&sample_k)
+        .map(|(f, &k)| if k > 0 { f.area / (k * k) as f64 } else { 0.0 })
+        .collect();
+    // Centres: (face, position, weight), face after face.
+    let centres: Vec<(u32, DVec3, f64)> = faces
+        .par_iter()
         .enumerate()
         .filter(|(_, f)| f.normal.is_some())
-        .flat_map(|(fi, f)| {
+        .flat_map_iter(|(fi, f)| {
             let k = subdivision(f, CENTRE_SPACING * r);
             let w = f.area / (k * k) as f64;
             lattice(&f.p, k)
@@ -191,29 +267,44 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
         })
         .collect();
     out.centres = centres.len();
+    // What the surface search reads of every face it meets, packed (32 bytes a face
+    // instead of the whole `Face`): the bounding sphere.
+    let spheres: Vec<[f64; 4]> = faces
+        .iter()
+        .map(|f| [f.centre.x, f.centre.y, f.centre.z, f.reach])
+        .collect();
+    let normals: Vec<Option<DVec3>> = faces.iter().map(|f| f.normal).collect();
+    drop(faces);
     let r2 = r * r;
-    // Per thread: a stamp per face (the centre that reached it last) and the queue.
+    // Per thread: a stamp per face (the centre that reached it last) and the queue of the
+    // faces reached with their centres' distance from `c`.
     // Per-centre values in centre order, summed in that order: the same bits whatever the
     // thread count and scheduling (bench records are compared exactly across runs).
     let per_centre: Vec<(f64, f64)> = centres
         .par_iter()
         .enumerate()
         .map_init(
-            || (vec![u32::MAX; faces.len()], Vec::<u32>::new()),
+            || (vec![u32::MAX; spheres.len()], Vec::<(u32, f64)>::new()),
             |(stamp, queue), (ci, &(start, c, w))| {
                 let id = ci as u32;
+                let dist2 = |f: usize| {
+                    let s = &spheres[f];
+                    (DVec3::new(s[0], s[1], s[2]) - c).length_squared()
+                };
                 queue.clear();
-                queue.push(start);
+                queue.push((start, dist2(start as usize)));
                 stamp[start as usize] = id;
                 let mut head = 0;
                 while head < queue.len() {
-                    let f = queue[head] as usize;
+                    let f = queue[head].0 as usize;
                     head += 1;
-                    for &g in &neighbours[f] {
-                        let fg = &faces[g as usize];
-                        if stamp[g as usize] != id && (fg.centre - c).length() <= r + fg.reach {
-                            stamp[g as usize] = id;
-                            queue.push(g);
+                    for &g in &neighbours[first[f] as usize..first[f + 1] as usize] {
+                        if stamp[g as usize] != id {
+                            let d2 = dist2(g as usize);
+                            if within(d2, r + spheres[g as usize][3]) {
+                                stamp[g as usize] = id;
+                                queue.push((g, d2));
+                            }
                         }
                     }
                 }
@@ -221,13 +312,13 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
                 // sphere lies inside the ball, else one by one. Faces are summed in the
                 // order the search reached them, so the result does not depend on threads.
                 let (mut sum, mut area) = (DVec3::ZERO, 0.0f64);
-                for &f in queue.iter() {
+                for &(f, d2) in queue.iter() {
                     let f = f as usize;
-                    let Some(normal) = faces[f].normal else {
+                    let Some(normal) = normals[f] else {
                         continue;
                     };
                     let own = &samples[sample_start[f]..sample_start[f + 1]];
-                    let inside = if (faces[f].centre - c).length() + faces[f].reach <= r {
+                    let inside = if sphere_inside(d2, spheres[f][3], r) {
                         own.len()
                     } else {
                         own.iter()
@@ -261,6 +352,55 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
 mod tests {
     use super::*;
     use glam::Vec3;
+
+    /// The squared-distance tests decide as the root expressions they replace, also at the
+    /// boundary (squares one ulp apart) and where `r − reach` is tiny or negative.
+    #[test]
+    fn squared_tests_decide_as_the_roots() {
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let mut unit = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let r = 1.1e-3;
+        let mut boundary = 0;
+        for _ in 0..200_000 {
+            let reach = match (unit() * 4.0) as u32 {
+                0 => unit() * r,
+                1 => r * (1.0 - unit() * 1e-7),
+                2 => r * (1.0 + unit()),
+                _ => unit() * 2.0 * r,
+            };
+            for limit in [r + reach, r - reach] {
+                let l2 = limit * limit;
+                let d2 = match (unit() * 3.0) as u32 {
+                    0 => l2 * (0.5 + unit()),
+                    1 => l2,
+                    _ => {
+                        let mut v = l2;
+                        for _ in 0..(unit() * 8.0) as u32 {
+                            v = if unit() < 0.5 {
+                                v.next_up()
+                            } else {
+                                v.next_down()
+                            };
+                        }
+                        v.max(0.0)
+                    }
+                };
+                boundary += (d2.sqrt() == limit.abs()) as usize;
+                assert_eq!(within(d2, limit), d2.sqrt() <= limit, "{d2:e} {limit:e}");
+                assert_eq!(
+                    sphere_inside(d2, reach, r),
+                    d2.sqrt() + reach <= r,
+                    "{d2:e} {reach:e}"
+                );
+            }
+        }
+        assert!(boundary > 1000, "{boundary} cases on the boundary itself");
+    }
 
     #[test]
     fn lattice_covers_the_face_evenly() {
