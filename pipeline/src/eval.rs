@@ -187,16 +187,85 @@ pub fn evaluate(
     design: Option<DesignFacts>,
     sl: &SlConfig,
 ) -> Result<Evaluation> {
+    // The mesh's own metrics and the views' scores need nothing of each other.
+    let (mesh_metrics, scored) = rayon::join(
+        || mesh_metrics(mesh_path, sl),
+        || score_rendered_views(renders_dir, true, (front, mirror), targets),
+    );
+    let mesh_metrics = mesh_metrics?;
+    evaluate_with(renders_dir, mesh_metrics, scored?, front, mirror, design)
+}
+
+/// [`evaluate`] with the mesh's metrics already measured (by [`mesh_metrics`] of the mesh the
+/// renders show).
+pub fn evaluate_rendered(
+    renders_dir: &Path,
+    mesh: MeshMetrics,
+    front: &Path,
+    mirror: &Path,
+    targets: &TargetConfig,
+    design: Option<DesignFacts>,
+) -> Result<Evaluation> {
+    let scored = score_rendered_views(renders_dir, true, (front, mirror), targets)?;
+    evaluate_with(renders_dir, mesh, scored, front, mirror, design)
+}
+
+/// What [`evaluate`] measures of the mesh alone.
+#[derive(Debug, Clone)]
+pub struct MeshMetrics {
+    /// The mesh path the metrics are of.
+    pub mesh: PathBuf,
+    /// Whether the mesh has vertex colours (else no CS is reported).
+    pub coloured: bool,
+    pub smooth: SmoothLevel,
+    pub printability: Printability,
+}
+
+/// Reads a mesh and measures SL and printability side by side: the printability checks are
+/// serial, so they run beside the parallel SL instead of after it.
+pub fn mesh_metrics(mesh_path: &Path, sl: &SlConfig) -> Result<MeshMetrics> {
     let mesh = scenes::read_mesh(mesh_path)?;
-    let scored = score_rendered_views(
-        renders_dir,
-        mesh.colours.is_some(),
-        (front, mirror),
-        targets,
-    )?;
-    let smooth = metrics::smooth_level(&mesh, sl);
-    let printability = metrics::printability(&mesh)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
+    // SL needs indices in range; an invalid mesh gets printability's error instead.
+    let (smooth, printability) = rayon::join(
+        || {
+            mesh.validate()
+                .is_ok()
+                .then(|| metrics::smooth_level(&mesh, sl))
+        },
+        || metrics::printability(&mesh),
+    );
+    let printability = printability.map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
+    let smooth = smooth.ok_or_else(|| anyhow::anyhow!("{}: invalid mesh", mesh_path.display()))?;
+    Ok(MeshMetrics {
+        mesh: mesh_path.to_path_buf(),
+        coloured: mesh.colours.is_some(),
+        smooth,
+        printability,
+    })
+}
+
+/// [`evaluate`] from the mesh metrics (computed earlier, perhaps while the renders ran) and
+/// the views' scores (`score_rendered_views` with CS kept; dropped here for a mesh without
+/// colours).
+fn evaluate_with(
+    renders_dir: &Path,
+    mesh: MeshMetrics,
+    mut scored: Vec<ViewMetrics>,
+    front: &Path,
+    mirror: &Path,
+    design: Option<DesignFacts>,
+) -> Result<Evaluation> {
+    if !mesh.coloured {
+        for m in &mut scored {
+            m.cs = None;
+        }
+    }
+    let MeshMetrics {
+        mesh: mesh_path,
+        smooth,
+        printability,
+        ..
+    } = mesh;
     let mut per_view = HashMap::new();
     for name in ["direct", "mirror"] {
         let vs: Vec<&ViewMetrics> = scored.iter().filter(|m| m.view == name).collect();
@@ -225,7 +294,7 @@ pub fn evaluate(
     Ok(Evaluation {
         colour_designed,
         renders_dir: renders_dir.to_path_buf(),
-        mesh: mesh_path.to_path_buf(),
+        mesh: mesh_path,
         front: front.to_path_buf(),
         mirror: mirror.to_path_buf(),
         ss: mean(scored.iter().map(|m| m.ss)).unwrap_or(0.0),

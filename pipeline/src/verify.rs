@@ -164,6 +164,15 @@ pub fn verify(
     settings.fit = opts.fit;
     settings.sampling = opts.sampling;
     let render_dir = opts.out_dir.join("renders");
+    let sl = metrics::SlConfig::for_extent(f64::from(scene.object.extent));
+    // SL and the printability checks need the mesh alone: measured on a thread of their own
+    // from the start, they fill the core the serial BVH build and print checks leave idle
+    // instead of running after the renders. (After --fit the renders show the fitted mesh,
+    // which exists only later.)
+    let early_metrics = (!opts.fit).then(|| {
+        let path = mesh_path.to_path_buf();
+        std::thread::spawn(move || crate::eval::mesh_metrics(&path, &sl))
+    });
     // One world for the sampled angles and the nominal view. Its BVH build is serial, so
     // the print checks (serial too, and the mesh's alone) run beside it on the other core.
     let (world, print) = std::thread::scope(|s| {
@@ -185,24 +194,35 @@ pub fn verify(
             opts.progress,
         )
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-    // Evaluate the mesh as rendered (after --fit the renders show the fitted mesh).
-    let eval_mesh = if opts.fit {
-        let fitted = pathtracer::fit_mesh(&mesh, &scene.object);
-        let p = opts.out_dir.join("fitted.ply");
-        fitted.write_ply(&p, scenes::PlyColours::SrgbUchar)?;
-        p
-    } else {
-        mesh_path.to_path_buf()
+    let evaluation = match early_metrics {
+        Some(thread) => {
+            let mesh_metrics = thread
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))?;
+            crate::eval::evaluate_rendered(
+                &render_dir,
+                mesh_metrics,
+                front,
+                mirror,
+                &Default::default(),
+                None,
+            )?
+        }
+        None => {
+            let fitted = pathtracer::fit_mesh(&mesh, &scene.object);
+            let p = opts.out_dir.join("fitted.ply");
+            fitted.write_ply(&p, scenes::PlyColours::SrgbUchar)?;
+            evaluate(
+                &render_dir,
+                &p,
+                front,
+                mirror,
+                &Default::default(),
+                None,
+                &sl,
+            )?
+        }
     };
-    let evaluation = evaluate(
-        &render_dir,
-        &eval_mesh,
-        front,
-        mirror,
-        &Default::default(),
-        None,
-        &metrics::SlConfig::for_extent(f64::from(scene.object.extent)),
-    )?;
     // The nominal view is only scored: with adaptive sampling it needs no radiance.
     let mut nominal_settings = settings.clone();
     if let pathtracer::Sampling::Adaptive(a) = &mut nominal_settings.sampling {
