@@ -83,10 +83,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         walls.push(wall);
         let m = s.mesh.unwrap();
         println!(
-            "run {r}: wall {wall:.2} s (targets {:.2}, optimize {:.2}, mesh {:.2}), peak RSS {:.0} MB, \
+            "run {r}: wall {wall:.2} s (targets {:.2}, optimize {:.2} of which coarse grid {:.2}, mesh {:.2}), peak RSS {:.0} MB, \
              IoU direct {:.4} mirror {:.4} (printed mesh {:.4}/{:.4}), colour error {:.4}/{:.4} (printed mesh {:.4}/{:.4}), mesh {} v {} t, {} component(s), watertight {}",
             s.timings.targets,
             s.timings.optimize,
+            s.timings.optimize_coarse,
             s.timings.mesh,
             s.peak_rss_bytes as f64 / 1e6,
             s.iou[0],

@@ -152,6 +152,7 @@ pub fn run_design_resumable(
             end: c.end,
         });
     let mut sa_report = None;
+    let mut time_coarse = 0.0;
     let (grids, state, prior_optimize) = if cfg.method == Method::Hull {
         (
             visual_hull_grids(&problem, &field, &centre, targets)?,
@@ -175,8 +176,9 @@ pub fn run_design_resumable(
             t_opt,
             prior_optimize: prior,
         };
-        let (mut st, completed) =
+        let (mut st, completed, coarse_seconds) =
             run_optimisation(&run, coarse_stage.as_ref(), &field, st, progress)?;
+        time_coarse = coarse_seconds;
         if !completed {
             return Ok(DesignSummary {
                 out_dir: out_dir.to_path_buf(),
@@ -195,6 +197,7 @@ pub fn run_design_resumable(
                 timings: Timings {
                     targets: time_targets,
                     optimize: prior + t_opt.elapsed().as_secs_f64(),
+                    optimize_coarse: time_coarse,
                     mesh: 0.0,
                     total: t_total.elapsed().as_secs_f64(),
                 },
@@ -272,6 +275,7 @@ pub fn run_design_resumable(
     let timings = Timings {
         targets: time_targets,
         optimize: time_optimize,
+        optimize_coarse: time_coarse,
         mesh: time_mesh,
         total: t_total.elapsed().as_secs_f64(),
     };
@@ -604,15 +608,15 @@ impl RunContext<'_> {
 
 /// Runs the optimisation with a progress bar, checkpointing on its schedule and at the end:
 /// the coarse stage first if there is one and it is not done (then the state is upsampled
-/// onto the grid of `fine`, the design's initial field). Returns the state and false when it stopped early
-/// (`output.stop_after`).
+/// onto the grid of `fine`, the design's initial field). Returns the state, false when it
+/// stopped early (`output.stop_after`), and the seconds this call spent on the coarse grid.
 fn run_optimisation(
     run: &RunContext,
     coarse: Option<&CoarseStage>,
     fine: &DesignField,
     mut st: OptimState,
     progress: bool,
-) -> Result<(OptimState, bool), DesignError> {
+) -> Result<(OptimState, bool, f64), DesignError> {
     let cfg = run.problem.cfg;
     let bar = if progress {
         let b = ProgressBar::new(cfg.iters as u64);
@@ -632,14 +636,17 @@ fn run_optimisation(
     };
     bar.set_position(st.next_iter as u64);
     let started_at = st.next_iter;
+    let mut coarse_seconds = 0.0;
     if let Some(c) = coarse.filter(|c| st.next_iter < c.end) {
+        let t_coarse = std::time::Instant::now();
         let reached = optimise_until(&c.problem, &mut st, c.end, started_at, &bar, |s| {
             run.checkpoint(s)
         })?;
+        coarse_seconds = t_coarse.elapsed().as_secs_f64();
         if !reached {
             bar.finish_and_clear();
             run.checkpoint(&st)?;
-            return Ok((st, false));
+            return Ok((st, false, coarse_seconds));
         }
         st = upsample_state(st, fine.clone());
     }
@@ -653,7 +660,7 @@ fn run_optimisation(
     }
     bar.finish_and_clear();
     run.checkpoint(&st)?;
-    Ok((st, completed))
+    Ok((st, completed, coarse_seconds))
 }
 
 /// The final mapping, the final PAC (with isolated voxels dropped) and the exported colour.

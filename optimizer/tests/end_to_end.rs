@@ -191,6 +191,12 @@ fn coarse_to_fine_is_deterministic_and_resumes_in_either_stage() {
     let s = run(1, &one, &cfg, None);
     // (Too few iterations to converge: this test is about determinism and resuming.)
     assert!(s.completed && s.mesh.is_some());
+    // design.json says how much of the optimisation ran on the coarse grid.
+    let t = s.timings;
+    assert!(
+        t.optimize_coarse > 0.0 && t.optimize_coarse < t.optimize,
+        "{t:?}"
+    );
     run(2, &two, &cfg, None);
     assert!(outputs(&one) == outputs(&two), "1 and 2 threads differ");
     // Stopped in the coarse stage (20 < 30) and in the fine stage (40), then resumed.
@@ -212,7 +218,8 @@ fn coarse_to_fine_is_deterministic_and_resumes_in_either_stage() {
     let single = tmp.path().join("single");
     let mut plain = cfg.clone();
     plain.schedule.coarse_until = 0.0;
-    run(2, &single, &plain, None);
+    let s = run(2, &single, &plain, None);
+    assert_eq!(s.timings.optimize_coarse, 0.0);
     assert!(outputs(&single) != outputs(&two));
 }
 

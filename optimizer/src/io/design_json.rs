@@ -17,6 +17,9 @@ use std::path::Path;
 pub struct Timings {
     pub targets: f64,
     pub optimize: f64,
+    /// The part of this run's `optimize` spent on the coarse grid (0 without a coarse stage,
+    /// or when the run resumed past it); the rest ran on the design grid.
+    pub optimize_coarse: f64,
     pub mesh: f64,
     pub total: f64,
 }
