@@ -107,40 +107,45 @@ fn lattice(p: &[DVec3; 3], k: usize) -> impl Iterator<Item = DVec3> + '_ {
     })
 }
 
-/// `√d2 <= limit`, decided as that expression (a correctly rounded square root) decides it,
-/// but without the root where the squares are clearly apart: the root is taken only within
-/// a relative 1e-9 of the boundary, far wider than the rounding of `limit²` (about 1e-16).
+/// How `√d2 <= limit` comes out, from the squares alone, where they are clearly apart
+/// (`limit > 0`): they decide only outside a relative 1e-9 of the boundary, far wider than
+/// the rounding of `limit²` (about 1e-16); `None` near it, where the root must decide.
 #[inline]
-fn within(d2: f64, limit: f64) -> bool {
-    if limit <= 0.0 {
-        return d2.sqrt() <= limit;
-    }
+fn squares_decide(d2: f64, limit: f64) -> Option<bool> {
     let l2 = limit * limit;
     if d2 < l2 * (1.0 - 1e-9) {
-        true
+        Some(true)
     } else if d2 > l2 * (1.0 + 1e-9) {
-        false
+        Some(false)
     } else {
-        d2.sqrt() <= limit
+        None
     }
 }
 
-/// `√d2 + reach <= r`, decided as that expression decides it (see [`within`]). The squares
-/// decide only when `r − reach` is at least 1e-5 of `r`: then the 5e-10 relative margin of
-/// the roots is far wider than the roundings of the sum and the difference (about 4e-16 r).
+/// `√d2 <= limit`, decided as that expression (a correctly rounded square root) decides it,
+/// the root taken only near the boundary ([`squares_decide`]).
+#[inline]
+fn within(d2: f64, limit: f64) -> bool {
+    let clear = if limit > 0.0 {
+        squares_decide(d2, limit)
+    } else {
+        None
+    };
+    clear.unwrap_or_else(|| d2.sqrt() <= limit)
+}
+
+/// `√d2 + reach <= r`, decided as that expression decides it. The squares decide only when
+/// `r − reach` is at least 1e-5 of `r`: then the 5e-10 relative margin of the roots is far
+/// wider than the roundings of the sum and the difference (about 4e-16 r).
 #[inline]
 fn sphere_inside(d2: f64, reach: f64, r: f64) -> bool {
     let limit = r - reach;
-    if limit > r * 1e-5 {
-        let l2 = limit * limit;
-        if d2 < l2 * (1.0 - 1e-9) {
-            return true;
-        }
-        if d2 > l2 * (1.0 + 1e-9) {
-            return false;
-        }
-    }
-    d2.sqrt() + reach <= r
+    let clear = if limit > r * 1e-5 {
+        squares_decide(d2, limit)
+    } else {
+        None
+    };
+    clear.unwrap_or_else(|| d2.sqrt() + reach <= r)
 }
 
 fn subdivision(f: &Face, spacing: f64) -> usize {
@@ -227,27 +232,13 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
         total_samples += k * k;
     }
     sample_start.push(total_samples);
-    let mut samples = vec![DVec3::ZERO; total_samples];
-    {
-        // Each face writes its own slice of the samples, in parallel.
-        let mut rest: &mut [DVec3] = &mut samples;
-        let mut parts = Vec::with_capacity(faces.len());
-        for &k in &sample_k {
-            let (head, tail) = rest.split_at_mut(k * k);
-            parts.push(head);
-            rest = tail;
-        }
-        parts
-            .into_par_iter()
-            .zip(faces.par_iter().zip(sample_k.par_iter()))
-            .for_each(|(out, (f, &k))| {
-                if k > 0 {
-                    for (o, s) in out.iter_mut().zip(lattice(&f.p, k)) {
-                        *o = s;
-                    }
-                }
-            });
-    }
+    // Face after face, in parallel (collected in face order).
+    let samples: Vec<DVec3> = faces
+        .par_iter()
+        .zip(&sample_k)
+        .flat_map_iter(|(f, &k)| lattice(&f.p, k))
+        .collect();
+    debug_assert_eq!(samples.len(), total_samples);
     let sample_area: Vec<f64> = faces
         .iter()
         .zip(&sample_k)
@@ -277,7 +268,7 @@ pub fn smooth_level_of(mesh: &TriangleMesh, topo: &Topology, cfg: &SlConfig) -> 
     drop(faces);
     let r2 = r * r;
     // Per thread: a stamp per face (the centre that reached it last) and the queue of the
-    // faces reached with their centres' distance from `c`.
+    // faces reached with the squared distance of their centres from `c`.
     // Per-centre values in centre order, summed in that order: the same bits whatever the
     // thread count and scheduling (bench records are compared exactly across runs).
     let per_centre: Vec<(f64, f64)> = centres
