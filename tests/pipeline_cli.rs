@@ -5,15 +5,42 @@ mod common;
 use common::*;
 use std::path::Path;
 
+/// `scenes/suites/quick.toml` on a smaller grid, fewer iterations and smaller renders: the
+/// same pairs (one per category) and every config, at about a third of the quick suite's
+/// 3.5 minutes, for the test command's time budget. The values the quick suite is edited at
+/// are checked to be there, so the copy cannot drift from the file silently.
+fn quicker_suite(dir: &Path) -> std::path::PathBuf {
+    let mut text = std::fs::read_to_string(root().join("scenes/suites/quick.toml")).unwrap();
+    for (from, to) in [
+        (
+            "scene = \"../desk_mirror.toml\"",
+            format!("scene = {:?}", root().join("scenes/desk_mirror.toml")),
+        ),
+        ("grid = 32", "grid = 24".to_string()),
+        ("iters = 300", "iters = 150".to_string()),
+        ("render_size = 64", "render_size = 48".to_string()),
+    ] {
+        assert!(
+            text.contains(from),
+            "scenes/suites/quick.toml no longer has `{from}`"
+        );
+        text = text.replacen(from, &to, 1);
+    }
+    let suite = dir.join("quicker.toml");
+    std::fs::write(&suite, text).unwrap();
+    suite
+}
+
 #[test]
 fn quick_suite_gives_complete_well_formed_tables() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("quick");
+    let suite = quicker_suite(dir.path());
     ok(&mia(&[
         "--quiet",
         "bench",
         "--suite",
-        "scenes/suites/quick.toml",
+        p(&suite),
         "--out",
         p(&out),
     ]));
@@ -87,7 +114,7 @@ fn quick_suite_gives_complete_well_formed_tables() {
         "±",
         "## Setup",
         "desk_mirror.toml",
-        "- Grid: 32³",
+        "- Grid: 24³",
         "Holm",
     ] {
         assert!(md.contains(needle), "tables.md lacks {needle}:\n{md}");
@@ -329,6 +356,27 @@ fn eval_and_verify_measure_a_design() {
         "{out}"
     );
     assert!(out.contains("verdict: PASS"), "{out}");
+    // verify.json times each step; the steps follow one another, so they add up to no more
+    // than the whole.
+    let report = json(&dir.path().join("verify/verify.json"));
+    let timings = &report["timings_s"];
+    let steps: Vec<f64> = ["read_mesh", "world", "renders", "evaluate", "nominal"]
+        .iter()
+        .map(|k| {
+            timings[*k]
+                .as_f64()
+                .unwrap_or_else(|| panic!("timings_s.{k}: {timings}"))
+        })
+        .collect();
+    let total = timings["total"].as_f64().unwrap();
+    assert!(
+        steps.iter().all(|&s| s >= 0.0) && steps[2] > 0.0,
+        "{timings}"
+    );
+    assert!(
+        steps.iter().sum::<f64>() <= total + 1e-6 && total > 0.0,
+        "{timings}"
+    );
     let swapped = verify("star.png", "sun.png", "0.9", &dir.path().join("v2"));
     assert_eq!(swapped.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&swapped.stdout).contains("verdict: FAIL"));
