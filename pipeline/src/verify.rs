@@ -144,6 +144,29 @@ pub struct VerifyReport {
     /// How the renders were made (absent in reports written before it was recorded).
     #[serde(default)]
     pub render: Option<RenderFacts>,
+    /// Wall time of each step (absent in reports written before it was recorded).
+    #[serde(default)]
+    pub timings_s: Option<VerifyTimings>,
+}
+
+/// Wall seconds of each step of `verify`, in order. SL and the printability checks of the
+/// mesh run on a thread of their own beside the world build and the renders, so their time
+/// shows only as the part of `evaluate` spent waiting for them.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct VerifyTimings {
+    /// Reading (and with `--fit`, fitting) the mesh.
+    pub read_mesh: f64,
+    /// The world's BVH build, beside the print checks.
+    pub world: f64,
+    /// The sampled angles' renders (every view).
+    pub renders: f64,
+    /// Scoring those renders, and the mesh's SL and printability (waited for, or with
+    /// `--fit` measured then).
+    pub evaluate: f64,
+    /// Rendering and scoring the nominal view.
+    pub nominal: f64,
+    /// The whole of `verify` before its JSON is written.
+    pub total: f64,
 }
 
 /// Renders `mesh_path` and judges it.
@@ -154,8 +177,16 @@ pub fn verify(
     opts: &VerifyOptions,
 ) -> Result<VerifyReport> {
     opts.verdict.validate()?;
+    let t_start = std::time::Instant::now();
+    let since = |t: &mut std::time::Instant| {
+        let seconds = t.elapsed().as_secs_f64();
+        *t = std::time::Instant::now();
+        seconds
+    };
+    let mut t_step = t_start;
     let scene = &opts.scene;
     let mesh = scenes::read_scene_mesh(mesh_path, scene.object.extent, opts.fit)?;
+    let read_mesh = since(&mut t_step);
     let angles = sample_angles(&scene.viewer, opts.angles, opts.seed);
     let mut settings = pathtracer::RenderSettings::from_scene(scene);
     settings.spp = opts.spp;
@@ -184,6 +215,7 @@ pub fn verify(
         (world, print)
     });
     let world = world.map_err(|e| anyhow::anyhow!("{e}"))?;
+    let world_seconds = since(&mut t_step);
     let summary = world
         .render_scene(
             scene,
@@ -194,6 +226,7 @@ pub fn verify(
             opts.progress,
         )
         .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let renders_seconds = since(&mut t_step);
     let evaluation = match early_metrics {
         Some(thread) => {
             let mesh_metrics = thread
@@ -223,12 +256,12 @@ pub fn verify(
             )?
         }
     };
+    let evaluate_seconds = since(&mut t_step);
     // The nominal view is only scored: with adaptive sampling it needs no radiance.
     let mut nominal_settings = settings.clone();
     if let pathtracer::Sampling::Adaptive(a) = &mut nominal_settings.sampling {
         a.radiance_min_spp = 0;
     }
-    let t_nominal = std::time::Instant::now();
     let nominal = render_and_score_nominal_in(
         &world,
         scene,
@@ -238,7 +271,7 @@ pub fn verify(
         (front, mirror),
         &Default::default(),
     )?;
-    let nominal_render_seconds = t_nominal.elapsed().as_secs_f64();
+    let nominal_render_seconds = since(&mut t_step);
     let checks = check_scene(scene, &angles);
     // The lowest sampled elevation from which the reflection is unobstructed and inside the
     // mirror, to say where the illusion starts to hold.
@@ -325,6 +358,14 @@ pub fn verify(
     let pass = verdicts.iter().all(|v| v.grade != "poor");
     let mut warnings = summary.warnings.clone();
     warnings.extend(checks.warnings.iter().map(|w| w.message.clone()));
+    let timings_s = Some(VerifyTimings {
+        read_mesh,
+        world: world_seconds,
+        renders: renders_seconds,
+        evaluate: evaluate_seconds,
+        nominal: nominal_render_seconds,
+        total: t_start.elapsed().as_secs_f64(),
+    });
     let report = VerifyReport {
         evaluation,
         nominal,
@@ -344,6 +385,7 @@ pub fn verify(
             render_seconds: summary.render_seconds,
             nominal_render_seconds,
         }),
+        timings_s,
     };
     crate::write_json_atomic(&opts.out_dir.join("verify.json"), &report)?;
     crate::write_json_atomic(&opts.out_dir.join("metrics.json"), &report.evaluation)?;
