@@ -149,21 +149,22 @@ pub struct VerifyReport {
     pub timings_s: Option<VerifyTimings>,
 }
 
-/// Wall seconds of each step of `verify`, in order. SL and the printability checks of the
-/// mesh run on a thread of their own beside the world build and the renders, so their time
-/// shows only as the part of `evaluate` spent waiting for them.
+/// Wall seconds of each step of `verify`, in order. SL runs on a thread of its own beside the
+/// world build and the renders (without `--fit`), so its time shows only as the part of
+/// `evaluate` spent waiting for it.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct VerifyTimings {
     /// Reading (and with `--fit`, fitting) the mesh.
     pub read_mesh: f64,
-    /// The world's BVH build, beside the print checks.
+    /// The world's BVH build and the print checks beside it, the longer of the two.
     pub world: f64,
     /// The sampled angles' renders (every view).
     pub renders: f64,
     /// Scoring those renders, and the mesh's SL and printability (waited for, or with
     /// `--fit` measured then).
     pub evaluate: f64,
-    /// Rendering and scoring the nominal view.
+    /// Rendering and scoring the nominal view (`render.nominal_render_seconds`, repeated
+    /// here so that the steps add up).
     pub nominal: f64,
     /// The whole of `verify` before its JSON is written.
     pub total: f64,
