@@ -4,7 +4,7 @@
 //! another build refused); kill -9 at random moments then `--resume` giving the records of an
 //! uninterrupted run.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::Path;
 use std::time::{Duration, Instant};

@@ -1,7 +1,7 @@
 //! `mia design` end to end through the binary: a small design on drawn pictures writes every
 //! output, and bad input exits 1 with a message that names the file or the flag.
 
-mod common;
+use crate::common;
 use std::path::{Path, PathBuf};
 
 /// The binary with no arguments yet.

@@ -5,7 +5,7 @@
 //! continues from what was finished). The tests mount the tmpfs themselves (root only) and
 //! skip with a printed reason when the mount is not possible.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

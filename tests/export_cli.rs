@@ -9,7 +9,7 @@
 //! Added time: about 40–50 s on 2 cores (a 32³ design, three `--info` runs, one slice, two
 //! small renders), and about 10 s for two 24³ designs of 200 iterations.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

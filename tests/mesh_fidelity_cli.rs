@@ -2,7 +2,7 @@
 //! `design.json`'s `design_metrics.mesh` against `mia render --angles 1` (the nominal view)
 //! and `mia eval`, per view, within 0.01.
 
-mod common;
+use crate::common;
 use common::*;
 use std::process::Command;
 

@@ -2,7 +2,7 @@
 //! our path tracer and by Mitsuba (`llvm_ad_rgb`, in the venv that scripts/setup creates) must
 //! agree up to noise, and a deliberately broken renderer must be caught.
 
-mod common;
+use crate::common;
 use common::*;
 use glam::Vec3;
 use scenes::{Scene, TriangleMesh, ViewKind};

@@ -1,7 +1,7 @@
 //! The end-to-end commands: bench (quick suite, resume, shards and merge), eval, verify, demo
 //! and nightly, run as a user runs them.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::Path;
 

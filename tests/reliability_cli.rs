@@ -2,7 +2,7 @@
 //! 7–9 either works (a documented result) or gives a clear error naming the input and exits
 //! 1 — never a panic or a hang.
 
-mod common;
+use crate::common;
 use common::*;
 use std::os::unix::ffi::OsStrExt;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //! and no console errors; the screenshot is kept at `target/report-screenshot.png` (a CI
 //! artefact). Also: bad input exits 1 with a message naming the file.
 
-mod common;
+use crate::common;
 use common::*;
 use reports::synthetic::{write_bench, SyntheticBench};
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! The `mia scene check` command end to end: the default scenes pass without warnings and
 //! every bad scene fixture exits 1 with a message that names the file and the field.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::Path;
 use std::process::Command;

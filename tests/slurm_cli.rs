@@ -5,7 +5,7 @@
 //! state and log, and `--resume --slurm` resubmits only it and completes the run. Skips, with
 //! the reason printed, only when the cluster cannot start on this machine.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -5,7 +5,7 @@
 //! further without moving the surface. And `design.json`'s robust-range sweep holds the
 //! nominal view at its centre.
 
-mod common;
+use crate::common;
 use common::*;
 use std::path::Path;
 use std::process::Command;

@@ -3,7 +3,7 @@
 //! prints the same mesh, byte for byte, as the run that optimises the field's colours to the
 //! end; with the field's colours printed, the stage runs.
 
-mod common;
+use crate::common;
 
 use optimizer::{run_design, DesignConfig};
 use std::path::Path;

@@ -6,7 +6,7 @@
 // Index loops over voxels and channels read plainer than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-mod common;
+use crate::common;
 
 use optimizer::{run_design, run_design_resumable, DesignConfig, DesignError, Method};
 use std::path::Path;

@@ -5,7 +5,7 @@
 // Index loops over voxels and channels read plainer than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-mod common;
+use crate::common;
 
 use optimizer::losses::{pixel_losses, LossTerms, PixelGrad, PixelLossWeights};
 use optimizer::render::{backward, forward, MarchSettings, Volume};

@@ -3,7 +3,7 @@
 //! the demo pair when the design views use the verifier's pixel grid, the extraction level
 //! search never does worse than the plain level, and `mia design` warns when the mesh drifts.
 
-mod common;
+use crate::common;
 
 use optimizer::{run_design, DesignConfig};
 use std::path::Path;

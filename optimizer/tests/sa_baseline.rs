@@ -4,7 +4,7 @@
 //! fall and the warp stays within its bound; bad settings are refused with the field named;
 //! `run_design` records what the warp did in design.json.
 
-mod common;
+use crate::common;
 
 use optimizer::render::design_views;
 use optimizer::{

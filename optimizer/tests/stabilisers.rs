@@ -6,7 +6,7 @@
 // Index loops over voxels and channels read plainer than zipped iterators here.
 #![allow(clippy::needless_range_loop)]
 
-mod common;
+use crate::common;
 
 use glam::Vec3;
 use indicatif::ProgressBar;

@@ -4,7 +4,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-mod common;
+use crate::common;
 
 use optimizer::stabilisers::{
     interior_mask, ivp_floor, position_ratio, screen_components, IvpConfig, IvpMode, PacConfig,

@@ -5,7 +5,7 @@
 //! (`[mesh] legs_to_table`) or else a plinth (`rest_floating`) carry it, and with neither
 //! `mia design` says by how much it floats.
 
-mod common;
+use crate::common;
 
 use optimizer::{run_design, DesignConfig};
 use std::path::Path;
