@@ -58,9 +58,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         Path::new("scenes/desk_mirror.toml"),
     )?;
     let tmp = tempfile::tempdir()?;
-    let (a, b) = match pair {
-        Some(p) => p,
-        None => dataset::demo::write_demo_pair(tmp.path(), 256)?,
+    // The demo pair goes beside the runs with `--out`, so that `mia eval` can read the
+    // targets their design.json names; else into a folder removed at the end.
+    let (a, b) = match (pair, &out) {
+        (Some(p), _) => p,
+        (None, Some(o)) => {
+            std::fs::create_dir_all(o)?;
+            dataset::demo::write_demo_pair(o, 256)?
+        }
+        (None, None) => dataset::demo::write_demo_pair(tmp.path(), 256)?,
     };
     println!(
         "bench_design: grid {}³, {} iterations, method {}, {} threads, {} run(s)",
