@@ -24,10 +24,16 @@ use std::time::Duration;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeshHit {
     pub t: f32,
-    /// Index of the triangle in the input mesh.
+    /// Index of the triangle in the BVH's leaf order ([`MeshAccel::leaf_order`] maps it to
+    /// the input mesh's index).
     pub triangle: u32,
     /// Barycentric weights of the triangle's three corners.
     pub b: [f32; 3],
+    /// The hit point interpolated from the corners by `b` (so it lies on the triangle to
+    /// within the corners' rounding, whatever the distance travelled). Computed here, from
+    /// the corners the triangle test has just loaded, instead of from the mesh's vertex
+    /// arrays: those reads were random-access cache misses on every hit.
+    pub p: Vec3A,
 }
 
 /// Depth of the traversal stack of node groups; obvhs validates its trees to stay below it
@@ -345,6 +351,12 @@ impl MeshAccel {
         }
     }
 
+    /// The input mesh's index of each triangle in leaf order (what [`MeshHit::triangle`]
+    /// indexes).
+    pub fn leaf_order(&self) -> &[u32] {
+        &self.original
+    }
+
     pub fn is_empty(&self) -> bool {
         self.corners.is_empty() || self.nodes.is_empty()
     }
@@ -416,12 +428,15 @@ impl MeshAccel {
         }
         // The last accepted candidate is the closest: every accepted hit lies before the
         // ray's shrinking tmax.
-        self.traverse::<false>(ray, tmin, tmax)
-            .map(|(id, h)| MeshHit {
+        self.traverse::<false>(ray, tmin, tmax).map(|(id, h)| {
+            let [a, b, c] = self.corners[id as usize];
+            MeshHit {
                 t: h.t,
-                triangle: self.original[id as usize],
+                triangle: id,
                 b: h.b,
-            })
+                p: h.b[0] * a + h.b[1] * b + h.b[2] * c,
+            }
+        })
     }
 
     /// Whether anything lies on the ray within (tmin, tmax) (shadow rays): stops at the first
@@ -554,7 +569,12 @@ mod tests {
                     hits += 1;
                     assert_eq!(g.t, t);
                     // Equal t on two triangles is possible only for coincident hits.
-                    if g.triangle != i {
+                    let on_ray = o + g.t * dir;
+                    assert!(
+                        (Vec3::from(g.p) - on_ray).length() < 1e-4,
+                        "hit point off the ray"
+                    );
+                    if accel.leaf_order()[g.triangle as usize] != i {
                         assert_eq!(g.t, t);
                     }
                 }

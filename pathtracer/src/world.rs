@@ -24,7 +24,7 @@ pub const SHADOW_EPSILON: f32 = 10.0 * RAY_EPSILON;
 /// What a ray hit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Surface {
-    /// The object: triangle index in the input mesh and barycentric weights.
+    /// The object: triangle index in the mesh BVH's leaf order and barycentric weights.
     Object {
         triangle: u32,
         b: [f32; 3],
@@ -66,11 +66,20 @@ pub struct WorldOptions {
     pub ray_offset: f32,
 }
 
+/// What a hit needs of a mesh triangle, in the BVH's leaf order (the order of
+/// [`crate::bvh::MeshHit::triangle`]): one read per hit instead of the input index, the
+/// corners' indices and the face normal from three arrays in input order (cache misses).
+#[derive(Debug, Clone, Copy)]
+struct HitTriangle {
+    /// Unit geometric normal, zero for a degenerate triangle.
+    normal: Vec3,
+    vertices: [u32; 3],
+}
+
 pub struct World {
     accel: MeshAccel,
-    positions: Vec<Vec3>,
-    triangles: Vec<[u32; 3]>,
-    face_normals: Vec<Vec3>,
+    /// Indexed by the BVH's leaf order.
+    hit_triangles: Vec<HitTriangle>,
     /// Per-vertex colours, sRGB as stored and linear for shading.
     srgb: Vec<[f32; 3]>,
     linear: Vec<Vec3>,
@@ -98,8 +107,13 @@ impl World {
     /// Builds the world. The mesh must be valid ([`TriangleMesh::validate`]).
     pub fn new(scene: &Scene, mesh: &TriangleMesh, options: &WorldOptions) -> World {
         let accel = MeshAccel::new(mesh);
-        let face_normals = (0..mesh.triangle_count())
-            .map(|i| mesh.face_normal(i).normalize_or_zero())
+        let hit_triangles = accel
+            .leaf_order()
+            .iter()
+            .map(|&i| HitTriangle {
+                normal: mesh.face_normal(i as usize).normalize_or_zero(),
+                vertices: mesh.triangles[i as usize],
+            })
             .collect();
         let srgb = match &mesh.colours {
             Some(c) => c.iter().map(|c| c.map(|x| x.clamp(0.0, 1.0))).collect(),
@@ -161,9 +175,7 @@ impl World {
             .map_or((0.0, [0.0; 3]), |f| (f.width, f.colour));
         World {
             accel,
-            positions: mesh.positions.clone(),
-            triangles: mesh.triangles.clone(),
-            face_normals,
+            hit_triangles,
             srgb,
             linear,
             mesh_box,
@@ -194,10 +206,12 @@ impl World {
         let (origin_a, inv_a) = (Vec3A::from(origin), Vec3A::from(inv_dir));
         let mut best_t = tmax;
         let mut surface = None;
+        let mut mesh_p = Vec3::ZERO;
         if self.mesh_box.overlaps(origin_a, inv_a, 0.0, best_t) {
             let wray = WatertightRay::with_inv_dir(origin, dir, inv_dir);
             if let Some(h) = self.accel.intersect(&wray, 0.0, best_t) {
                 best_t = h.t;
+                mesh_p = h.p.into();
                 surface = Some(Surface::Object {
                     triangle: h.triangle,
                     b: h.b,
@@ -239,16 +253,10 @@ impl World {
         let t = best_t;
         let q = origin + t * dir;
         let (p, ng) = match surface {
-            Surface::Object { triangle, b } => {
-                let [i0, i1, i2] = self.triangles[triangle as usize];
-                // From the barycentrics, the point lies on the triangle to within the
-                // vertices' rounding, whatever the distance travelled.
-                let p = b[0] * self.positions[i0 as usize]
-                    + b[1] * self.positions[i1 as usize]
-                    + b[2] * self.positions[i2 as usize];
-                let n = self.face_normals[triangle as usize];
+            Surface::Object { triangle, .. } => {
+                let n = self.hit_triangles[triangle as usize].normal;
                 // A degenerate triangle has no normal: face the ray.
-                (p, if n == Vec3::ZERO { -dir } else { n })
+                (mesh_p, if n == Vec3::ZERO { -dir } else { n })
             }
             Surface::Mirror(_) => {
                 let n = self.disk.normal;
@@ -311,7 +319,7 @@ impl World {
     pub fn shading(&self, hit: &Hit) -> Shading {
         match hit.surface {
             Surface::Object { triangle, b } => {
-                let [i0, i1, i2] = self.triangles[triangle as usize];
+                let [i0, i1, i2] = self.hit_triangles[triangle as usize].vertices;
                 let c = b[0] * self.linear[i0 as usize]
                     + b[1] * self.linear[i1 as usize]
                     + b[2] * self.linear[i2 as usize];
@@ -354,7 +362,7 @@ impl World {
     /// The object's stored (sRGB) colour at a hit on it.
     #[inline]
     pub fn object_srgb(&self, triangle: u32, b: [f32; 3]) -> [f32; 3] {
-        let [i0, i1, i2] = self.triangles[triangle as usize];
+        let [i0, i1, i2] = self.hit_triangles[triangle as usize].vertices;
         let (c0, c1, c2) = (
             self.srgb[i0 as usize],
             self.srgb[i1 as usize],
