@@ -44,18 +44,6 @@ const STACK_SIZE: usize = 32;
 /// (its `EPSILON`): it keeps the result identical to the quantised traversal.
 const BOX_TMIN: f32 = 1e-4;
 
-/// Number of set bits of each byte value: baseline x86-64 has no `popcnt` instruction, and
-/// the portable bit-counting sequence was a visible share of each node visit.
-const BITS_SET: [u8; 256] = {
-    let mut t = [0u8; 256];
-    let mut i = 0;
-    while i < 256 {
-        t[i] = (i as u32).count_ones() as u8;
-        i += 1;
-    }
-    t
-};
-
 /// One CWBVH node with decoded child boxes.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(16))]
@@ -401,7 +389,10 @@ impl MeshAccel {
                 }
                 let slot = (offset - 24) ^ (r.oct_inv4 & 0xff);
                 // Internal children in the slots below `slot` (the low byte is the imask).
-                let relative = BITS_SET[(hits & !(0xffff_ffffu32 << slot) & 0xff) as usize] as u32;
+                // `count_ones` is one `popcnt` in the x86-64-v3 tiles, on the chain from one
+                // node's load to the next; a 256-entry table (an L1 load, used before for the
+                // baseline tiles, which lack `popcnt`) made the direct view 2% slower there.
+                let relative = (hits & !(0xffff_ffffu32 << slot) & 0xff).count_ones();
                 let node = &self.nodes[(current.0 + relative) as usize];
                 let hit_mask = node.intersect(&r, tmax, self.avx);
                 current = (node.child_base, (hit_mask & 0xff00_0000) | node.imask);
