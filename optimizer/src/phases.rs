@@ -32,8 +32,11 @@ pub enum Phase {
     Pac,
     /// Mesh step: the plinth that rests the design on the table.
     MeshRest,
-    /// Mesh step: the extraction level's fit (cavities, parts, iso-surfaces, smoothing,
-    /// silhouettes per level tried; `mesh/fit.rs`).
+    /// Mesh step: separate parts joined by struts or dropped, legs added (`mesh/join.rs`,
+    /// `mesh/legs.rs`).
+    MeshParts,
+    /// Mesh step: the extraction level's fit (cavities, iso-surfaces, smoothing, silhouettes
+    /// per level tried; `mesh/fit.rs`).
     MeshFit,
     /// Mesh step: the colour bake and the colours from the views.
     MeshColour,
@@ -57,15 +60,16 @@ const PHASES: [Phase; 10] = [
 ];
 
 /// The mesh step's parts, in order.
-const MESH_PHASES: [Phase; 5] = [
+const MESH_PHASES: [Phase; 6] = [
     Phase::MeshRest,
+    Phase::MeshParts,
     Phase::MeshFit,
     Phase::MeshColour,
     Phase::MeshCheck,
     Phase::MeshRange,
 ];
 
-static NANOS: [AtomicU64; 15] = [const { AtomicU64::new(0) }; 15];
+static NANOS: [AtomicU64; 16] = [const { AtomicU64::new(0) }; 16];
 /// The live set's share of the grid summed over iterations (parts per million), the
 /// iterations counted, and the ray points the forward march recorded (the non-empty ones,
 /// each an 8-corner gather).
@@ -85,7 +89,8 @@ impl Phase {
             Phase::ColourAdam => "colour Adam",
             Phase::Pac => "PAC",
             Phase::MeshRest => "rest on the table (plinth)",
-            Phase::MeshFit => "iso-level fit (parts, marching, smoothing)",
+            Phase::MeshParts => "parts joined or dropped, legs",
+            Phase::MeshFit => "iso-level fit (marching, smoothing, IoU)",
             Phase::MeshColour => "colour bake + colours from views",
             Phase::MeshCheck => "validate, statistics, decimation",
             Phase::MeshRange => "silhouettes over the viewing range",

@@ -164,6 +164,7 @@ pub fn fit_mesh(
     nominal: &ViewerAngle,
     targets: [&Target; 2],
 ) -> FittedMesh {
+    let t0 = std::time::Instant::now();
     let mut trials = Vec::new();
     // Each design view at its target's size, as `mia eval` measures it.
     let views = {
@@ -204,6 +205,7 @@ pub fn fit_mesh(
         };
         add_legs(geom, occupancy, &views, targets, &set)
     });
+    let t0 = crate::phases::lap(crate::phases::Phase::MeshParts, t0);
     // The best level so far: its score, level, mesh, cavity and dropped voxels, occupancy.
     let mut best: Option<(f32, f32, TriangleMesh, usize, usize, Vec<f32>)> = None;
     // The levels are independent: as many at once as there are threads (so memory stays
@@ -231,6 +233,7 @@ pub fn fit_mesh(
             }
         }
     }
+    crate::phases::lap(crate::phases::Phase::MeshFit, t0);
     let (iso, mesh, filled_cavity_voxels, dropped_voxels) = match best {
         Some((_, iso, mesh, filled, dropped, occ)) => {
             *occupancy = occ;

@@ -155,7 +155,7 @@ pub fn printed_mesh(
     } else {
         colour
     };
-    let t0 = lap(Phase::MeshRest, t0);
+    lap(Phase::MeshRest, t0);
     let fitted = fit_mesh(
         geom,
         occupancy,
@@ -164,6 +164,9 @@ pub fn printed_mesh(
         &against.nominal,
         against.targets,
     );
+    // `fit_mesh` records its own phases (parts, then levels); what follows up to the colour
+    // bake counts to the fit.
+    let t0 = std::time::Instant::now();
     let mut mesh = fitted.mesh;
     let parts = &fitted.parts;
     if parts.joined > 0 {
