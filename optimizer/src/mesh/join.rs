@@ -248,8 +248,11 @@ pub(super) fn pixels_per_voxel(geom: &GridGeometry, view: &DesignView) -> f32 {
     (side * side).max(1e-3)
 }
 
-/// What a strut voxel costs, computed only for the voxels the route search reaches (most of
-/// the grid is never reached when parts lie close) and kept.
+/// What a strut voxel and a strut step cost, for every voxel of the grid, computed in
+/// parallel up front. (They used to be computed lazily, for the voxels the serial route
+/// search reached: at 128³ it reached about half the grid, and computing the costs there
+/// one by one took longer than computing all of them on two cores. Each value is summed in
+/// the same order as before, so the routes are the same.)
 pub(super) struct StrutCosts<'a> {
     geom: &'a GridGeometry,
     solid: &'a [bool],
@@ -263,7 +266,10 @@ pub(super) struct StrutCosts<'a> {
     /// free and inside the frame (`.1`): a voxel whose centre projects there costs nothing
     /// in that view, or the full voxel, without projecting its corners.
     settled: [(Vec<bool>, Vec<bool>); 2],
+    /// Per voxel, the pixels it would add as part of a strut (0 for solid voxels).
     voxel: Vec<f32>,
+    /// Per voxel, the cost of a strut step into it: the step cost plus its cross-section's
+    /// voxel costs (the cross-section clipped to the grid).
     node: Vec<f32>,
 }
 
@@ -305,7 +311,7 @@ impl<'a> StrutCosts<'a> {
         step_cost_px: f32,
     ) -> Self {
         let area = [0, 1].map(|v| pixels_per_voxel(geom, &views[v]));
-        StrutCosts {
+        let mut costs = StrutCosts {
             geom,
             solid,
             views,
@@ -325,18 +331,26 @@ impl<'a> StrutCosts<'a> {
                     all_within(&free[v], false, false, w, h, reach),
                 )
             }),
-            voxel: vec![f32::NAN; geom.len()],
-            node: vec![f32::NAN; geom.len()],
-        }
+            voxel: Vec::new(),
+            node: Vec::new(),
+        };
+        let voxel: Vec<f32> = (0..geom.len())
+            .into_par_iter()
+            .map(|i| costs.voxel_cost(i))
+            .collect();
+        costs.voxel = voxel;
+        let node: Vec<f32> = (0..geom.len())
+            .into_par_iter()
+            .map(|i| costs.node_cost(i, geom.coords(i)))
+            .collect();
+        costs.node = node;
+        costs
     }
 
     /// The pixels empty voxel `i` would add outside the free pixels of both views: the share
     /// of its centre and eight corners that project onto a pixel that is not free, times the
     /// pixels a voxel covers. Points outside a view's frame are not seen there.
-    fn voxel(&mut self, i: usize) -> f32 {
-        if !self.voxel[i].is_nan() {
-            return self.voxel[i];
-        }
+    fn voxel_cost(&self, i: usize) -> f32 {
         let mut cost = 0.0;
         if !self.solid[i] {
             let [x, y, z] = self.geom.coords(i);
@@ -382,23 +396,24 @@ impl<'a> StrutCosts<'a> {
                 cost += self.area[v] * outside as f32 / 9.0;
             }
         }
-        self.voxel[i] = cost;
         cost
     }
 
     /// The cost of a strut step into voxel `i`: the step cost plus its cross-section's.
-    /// `c` is `i`'s grid coordinates (the route search has them).
-    pub(super) fn node(&mut self, i: usize, c: [usize; 3]) -> f32 {
-        if self.node[i].is_nan() {
-            let mut sum = self.step_cost_px;
-            for k in 0..self.cross.len() {
-                if let Some(j) = offset_at(self.geom, i, c, self.cross[k], 0) {
-                    sum += self.voxel(j);
-                }
-            }
-            self.node[i] = sum;
-        }
+    #[inline]
+    pub(super) fn node(&self, i: usize) -> f32 {
         self.node[i]
+    }
+
+    /// [`StrutCosts::node`]'s value, from the voxel costs; `c` is `i`'s grid coordinates.
+    fn node_cost(&self, i: usize, c: [usize; 3]) -> f32 {
+        let mut sum = self.step_cost_px;
+        for k in 0..self.cross.len() {
+            if let Some(j) = offset_at(self.geom, i, c, self.cross[k], 0) {
+                sum += self.voxel[j];
+            }
+        }
+        sum
     }
 }
 
@@ -579,16 +594,16 @@ fn cheapest_strut(
     geom: &GridGeometry,
     labels: &[u32],
     from: u32,
-    costs: &mut StrutCosts,
+    costs: &StrutCosts,
     margin: i64,
 ) -> Option<(u32, Vec<usize>, f32)> {
     let (routes, reached) = Routes::search(
         geom,
         (0..geom.len()).filter(|&i| labels[i] == from),
         |j, c| labels[j] != from && inside_by(geom, c, margin),
-        |j, c| {
+        |j, _| {
             if labels[j] == 0 {
-                costs.node(j, c)
+                costs.node(j)
             } else {
                 0.0
             }
@@ -648,7 +663,7 @@ pub fn join_parts(
             }
             continue;
         }
-        let mut costs = StrutCosts::new(
+        let costs = StrutCosts::new(
             geom,
             &solid,
             views,
@@ -657,8 +672,7 @@ pub fn join_parts(
             &cross,
             set.step_cost_px,
         );
-        let Some((reached, path, _)) = cheapest_strut(geom, &labels, main, &mut costs, margin)
-        else {
+        let Some((reached, path, _)) = cheapest_strut(geom, &labels, main, &costs, margin) else {
             return report;
         };
         // The route's cost counts overlapping cross-sections more than once; the decision

@@ -128,7 +128,7 @@ impl LegPass<'_> {
     /// `stop` (as [`Routes::search`]).
     fn routes(
         &self,
-        costs: &mut StrutCosts,
+        costs: &StrutCosts,
         stop: impl FnMut(usize, [usize; 3], f32) -> bool,
     ) -> Routes {
         let (solid, geom) = (self.solid, self.geom);
@@ -136,7 +136,7 @@ impl LegPass<'_> {
             geom,
             (0..geom.len()).filter(|&i| solid[i]),
             |j, c| !solid[j] && inside_by(geom, c, self.reach) && c[1] >= self.foot_y,
-            |j, c| costs.node(j, c),
+            |j, _| costs.node(j),
             stop,
         )
         .0
@@ -151,7 +151,7 @@ fn add_legs_choosing(
     views: &[DesignView; 2],
     targets: [&Target; 2],
     set: &LegSettings,
-    choose: impl Fn(&LegPass, &mut StrutCosts) -> Option<(Routes, Vec<usize>)>,
+    choose: impl Fn(&LegPass, &StrutCosts) -> Option<(Routes, Vec<usize>)>,
 ) -> LegReport {
     let mut report = LegReport::default();
     let cross = ball(set.diameter_voxels);
@@ -173,7 +173,7 @@ fn add_legs_choosing(
         }
         let labels: Vec<u32> = solid.iter().map(|&s| s as u32).collect();
         let cover = coverage(geom, &labels, 1, views, targets);
-        let mut costs = StrutCosts::new(
+        let costs = StrutCosts::new(
             geom,
             &solid,
             views,
@@ -192,7 +192,7 @@ fn add_legs_choosing(
             reach: r,
             set,
         };
-        let Some((routes, feet)) = choose(&pass, &mut costs) else {
+        let Some((routes, feet)) = choose(&pass, &costs) else {
             return report;
         };
         for (k, &foot) in feet.iter().enumerate() {
@@ -225,7 +225,7 @@ fn add_legs_choosing(
 /// index, as a scan in index order); when no column could stand it, the best gain per cost
 /// so far wins once no costlier foot could beat it, even with the largest gain of any
 /// column.
-fn choose_feet(pass: &LegPass, costs: &mut StrutCosts) -> Option<(Routes, Vec<usize>)> {
+fn choose_feet(pass: &LegPass, costs: &StrutCosts) -> Option<(Routes, Vec<usize>)> {
     let (geom, solid, set) = (pass.geom, pass.solid, pass.set);
     let (inside, n, foot_layer) = (pass.inside, geom.n, pass.foot_layer());
     let floating = pass.hull.is_empty();
@@ -465,7 +465,7 @@ mod tests {
 
     /// The feet as they were chosen before the search stopped early: the whole search, then
     /// a scan of the floor layer (and, floating, of its blocks), in index order.
-    fn choose_by_full_scan(pass: &LegPass, costs: &mut StrutCosts) -> Option<(Routes, Vec<usize>)> {
+    fn choose_by_full_scan(pass: &LegPass, costs: &StrutCosts) -> Option<(Routes, Vec<usize>)> {
         let (geom, solid, set) = (pass.geom, pass.solid, pass.set);
         let (n, y, inside) = (geom.n, pass.foot_layer(), pass.inside);
         let routes = pass.routes(costs, |_, _, _| false);
