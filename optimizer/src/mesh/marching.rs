@@ -19,13 +19,15 @@ const EDGE_T_MARGIN: f32 = 0.02;
 pub fn extract_surface(geom: &GridGeometry, value: &[f32], iso: f32) -> TriangleMesh {
     let n = geom.n;
     let p = n + 2;
-    let at = |x: usize, y: usize, z: usize| -> f32 {
-        if x == 0 || y == 0 || z == 0 || x > n || y > n || z > n {
-            f32::NEG_INFINITY
-        } else {
-            value[geom.index(x - 1, y - 1, z - 1)]
+    // The values on the padded grid, its border layer empty: one load per corner, no tests.
+    let mut padded = vec![f32::NEG_INFINITY; p * p * p];
+    for z in 0..n {
+        for y in 0..n {
+            let row = ((z + 1) * p + y + 1) * p + 1;
+            padded[row..row + n].copy_from_slice(&value[geom.index(0, y, z)..][..n]);
         }
-    };
+    }
+    let at = |x: usize, y: usize, z: usize| -> f32 { padded[(z * p + y) * p + x] };
     let id = |x: usize, y: usize, z: usize| ((z * p + y) * p + x) as u64;
     let total = (p * p * p) as u64;
     let mut map: HashMap<u64, u32> = HashMap::new();
@@ -57,21 +59,25 @@ pub fn extract_surface(geom: &GridGeometry, value: &[f32], iso: f32) -> Triangle
     for z in 0..p - 1 {
         for y in 0..p - 1 {
             for x in 0..p - 1 {
-                let mut corner = [(0u64, Vec3::ZERO, 0.0f32); 8];
+                // The corners' values first: most cubes are all inside or all outside, and
+                // need nothing else.
+                let mut value = [0.0f32; 8];
                 let mut inside = 0;
-                for (k, c) in corner.iter_mut().enumerate() {
-                    let (cx, cy, cz) = (x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1));
-                    let v = at(cx, cy, cz);
-                    inside += (v > iso) as usize;
-                    *c = (
-                        id(cx, cy, cz),
-                        Vec3::new(cx as f32, cy as f32, cz as f32),
-                        v,
-                    );
+                for (k, v) in value.iter_mut().enumerate() {
+                    *v = at(x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1));
+                    inside += (*v > iso) as usize;
                 }
                 if inside == 0 || inside == 8 {
                     continue;
                 }
+                let corner: [(u64, Vec3, f32); 8] = std::array::from_fn(|k| {
+                    let (cx, cy, cz) = (x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1));
+                    (
+                        id(cx, cy, cz),
+                        Vec3::new(cx as f32, cy as f32, cz as f32),
+                        value[k],
+                    )
+                });
                 for tet in &tets {
                     let v: [(u64, Vec3, f32); 4] = tet.map(|k| corner[k]);
                     // Corner lists and faces in fixed arrays (no allocation per
