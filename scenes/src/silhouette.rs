@@ -98,11 +98,12 @@ pub(crate) fn for_each_covered_pixel(
         if area == 0.0 {
             continue;
         }
-        let x0 = (a.0.min(b.0).min(c.0) - 0.5).ceil().max(0.0) as usize;
-        let y0 = (a.1.min(b.1).min(c.1) - 0.5).ceil().max(0.0) as usize;
-        let x1 = ((a.0.max(b.0).max(c.0) - 0.5).floor() as isize).min(w as isize - 1);
-        let y1 = ((a.1.max(b.1).max(c.1) - 0.5).floor() as isize).min(h as isize - 1);
-        if x1 < x0 as isize || y1 < y0 as isize {
+        // The pixel centres (k + 0.5) the triangle's box holds.
+        let x0 = ceil_int(a.0.min(b.0).min(c.0) - 0.5).max(0) as usize;
+        let y0 = ceil_int(a.1.min(b.1).min(c.1) - 0.5).max(0) as usize;
+        let x1 = floor_int(a.0.max(b.0).max(c.0) - 0.5).min(w as i64 - 1);
+        let y1 = floor_int(a.1.max(b.1).max(c.1) - 0.5).min(h as i64 - 1);
+        if x1 < x0 as i64 || y1 < y0 as i64 {
             continue;
         }
         for y in y0..=y1 as usize {
@@ -121,6 +122,29 @@ pub(crate) fn for_each_covered_pixel(
             }
         }
     }
+}
+
+/// `v.floor()` as an integer, for `v` within ±2³⁰ (beyond, clamped there: the callers clip
+/// to the frame). Without SSE4.1 (the default x86-64 target) `f32::floor` is a libm call,
+/// which was an eighth of the rasteriser's time; this is the same value in a conversion and
+/// a compare. Exact: a float of magnitude 2²³ or more is an integer and converts exactly;
+/// below that, the truncation is exact and off by one only for negative non-integers.
+#[inline]
+fn floor_int(v: f32) -> i64 {
+    const LIMIT: f32 = (1u32 << 30) as f32;
+    let v = v.clamp(-LIMIT, LIMIT);
+    let t = v as i64;
+    if (t as f32) > v {
+        t - 1
+    } else {
+        t
+    }
+}
+
+/// `v.ceil()` as an integer (see [`floor_int`]).
+#[inline]
+fn ceil_int(v: f32) -> i64 {
+    -floor_int(-v)
 }
 
 fn edge(a: (f32, f32), b: (f32, f32), p: (f32, f32)) -> f32 {
@@ -159,6 +183,32 @@ mod tests {
         // times the cube's projected area factor (1 to 1.7 for an oblique view).
         let covered = mask.iter().filter(|&&m| m).count() as f32 / (64.0 * 64.0);
         assert!((0.055..0.12).contains(&covered), "covered {covered}");
+    }
+
+    #[test]
+    fn integer_floor_and_ceil_are_the_float_ones() {
+        let mut values = vec![0.0f32, -0.0, 0.5, -0.5, 1.0, -1.0, 255.5, -255.5, 8388607.5];
+        values.extend([
+            16777217.0,
+            -16777217.0,
+            0.49999997,
+            -0.49999997,
+            1e-30,
+            -1e-30,
+        ]);
+        let mut x = 0x1234_5678u32;
+        for _ in 0..100_000 {
+            // A spread of magnitudes, both signs.
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            let e = (x % 40) as i32 - 12;
+            values.push(((x >> 8) as f32 / 16777216.0 - 0.5) * 2f32.powi(e));
+        }
+        for v in values {
+            assert_eq!(floor_int(v), v.floor() as i64, "floor {v}");
+            assert_eq!(ceil_int(v), v.ceil() as i64, "ceil {v}");
+        }
     }
 
     #[test]

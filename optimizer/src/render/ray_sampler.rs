@@ -113,7 +113,9 @@ pub fn ray_points(geom: &GridGeometry, ray: &Ray, spacing: f32, offset: f32) -> 
     if first > t1 {
         return RayPoints::default();
     }
-    let count = ((t1 - first) / spacing).floor() as u32 + 1;
+    // `first <= t1`, so the quotient is not negative and truncation is its floor (without
+    // SSE4.1, `f32::floor` is a libm call per ray).
+    let count = ((t1 - first) / spacing) as u32 + 1;
     let start = geom.world_to_grid(ray.at(first));
     let step = ray.dir * (spacing / geom.voxel);
     RayPoints {
