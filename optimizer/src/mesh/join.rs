@@ -266,8 +266,6 @@ pub(super) struct StrutCosts<'a> {
     /// free and inside the frame (`.1`): a voxel whose centre projects there costs nothing
     /// in that view, or the full voxel, without projecting its corners.
     settled: [(Vec<bool>, Vec<bool>); 2],
-    /// Per voxel, the pixels it would add as part of a strut (0 for solid voxels).
-    voxel: Vec<f32>,
     /// Per voxel, the cost of a strut step into it: the step cost plus its cross-section's
     /// voxel costs (the cross-section clipped to the grid).
     node: Vec<f32>,
@@ -331,19 +329,16 @@ impl<'a> StrutCosts<'a> {
                     all_within(&free[v], false, false, w, h, reach),
                 )
             }),
-            voxel: Vec::new(),
             node: Vec::new(),
         };
         let voxel: Vec<f32> = (0..geom.len())
             .into_par_iter()
             .map(|i| costs.voxel_cost(i))
             .collect();
-        costs.voxel = voxel;
-        let node: Vec<f32> = (0..geom.len())
+        costs.node = (0..geom.len())
             .into_par_iter()
-            .map(|i| costs.node_cost(i, geom.coords(i)))
+            .map(|i| costs.node_cost(&voxel, i, geom.coords(i)))
             .collect();
-        costs.node = node;
         costs
     }
 
@@ -405,12 +400,13 @@ impl<'a> StrutCosts<'a> {
         self.node[i]
     }
 
-    /// [`StrutCosts::node`]'s value, from the voxel costs; `c` is `i`'s grid coordinates.
-    fn node_cost(&self, i: usize, c: [usize; 3]) -> f32 {
+    /// [`StrutCosts::node`]'s value, from every voxel's [`StrutCosts::voxel_cost`]; `c` is
+    /// `i`'s grid coordinates.
+    fn node_cost(&self, voxel: &[f32], i: usize, c: [usize; 3]) -> f32 {
         let mut sum = self.step_cost_px;
         for k in 0..self.cross.len() {
             if let Some(j) = offset_at(self.geom, i, c, self.cross[k], 0) {
-                sum += self.voxel[j];
+                sum += voxel[j];
             }
         }
         sum
@@ -498,8 +494,8 @@ fn offset_at(
 /// Shortest strut routes (Dijkstra over face-connected steps) from the `sources` (cost 0)
 /// through voxels `enter` admits, each step into voxel `j` costing `step(j)`; stops at the
 /// first voxel popped that `stop` accepts and returns it. `dist` and `parent` are left as
-/// the search reached them. The closures get each voxel's index and grid coordinates, and
-/// `stop` its distance.
+/// the search reached them. `enter` and `stop` get each voxel's index and grid coordinates,
+/// and `stop` its distance.
 ///
 /// Voxels are popped in the order of (distance, index): so, with every step costing more
 /// than zero, a voxel is popped only after every voxel nearer than it, and among voxels at
@@ -515,7 +511,7 @@ impl Routes {
         geom: &GridGeometry,
         sources: impl Iterator<Item = usize>,
         enter: impl Fn(usize, [usize; 3]) -> bool,
-        mut step: impl FnMut(usize, [usize; 3]) -> f32,
+        mut step: impl FnMut(usize) -> f32,
         mut stop: impl FnMut(usize, [usize; 3], f32) -> bool,
     ) -> (Routes, Option<usize>) {
         let mut r = Routes {
@@ -553,7 +549,7 @@ impl Routes {
                 if !enter(j, cj) {
                     continue;
                 }
-                let nd = d + step(j, cj);
+                let nd = d + step(j);
                 if nd < r.dist[j] {
                     r.dist[j] = nd;
                     r.parent[j] = i as u32;
@@ -601,7 +597,7 @@ fn cheapest_strut(
         geom,
         (0..geom.len()).filter(|&i| labels[i] == from),
         |j, c| labels[j] != from && inside_by(geom, c, margin),
-        |j, _| {
+        |j| {
             if labels[j] == 0 {
                 costs.node(j)
             } else {

@@ -136,7 +136,7 @@ impl LegPass<'_> {
             geom,
             (0..geom.len()).filter(|&i| solid[i]),
             |j, c| !solid[j] && inside_by(geom, c, self.reach) && c[1] >= self.foot_y,
-            |j, _| costs.node(j),
+            |j| costs.node(j),
             stop,
         )
         .0

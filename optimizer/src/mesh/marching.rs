@@ -61,9 +61,9 @@ pub fn extract_surface(geom: &GridGeometry, value: &[f32], iso: f32) -> Triangle
             for x in 0..p - 1 {
                 // The corners' values first: most cubes are all inside or all outside, and
                 // need nothing else.
-                let mut value = [0.0f32; 8];
+                let mut corner_value = [0.0f32; 8];
                 let mut inside = 0;
-                for (k, v) in value.iter_mut().enumerate() {
+                for (k, v) in corner_value.iter_mut().enumerate() {
                     *v = at(x + (k & 1), y + ((k >> 1) & 1), z + ((k >> 2) & 1));
                     inside += (*v > iso) as usize;
                 }
@@ -75,7 +75,7 @@ pub fn extract_surface(geom: &GridGeometry, value: &[f32], iso: f32) -> Triangle
                     (
                         id(cx, cy, cz),
                         Vec3::new(cx as f32, cy as f32, cz as f32),
-                        value[k],
+                        corner_value[k],
                     )
                 });
                 for tet in &tets {

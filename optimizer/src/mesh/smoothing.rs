@@ -11,11 +11,10 @@ use scenes::TriangleMesh;
 /// ascending. Built in place (each vertex's edge ends counted, filed, sorted and
 /// deduplicated in one flat array) rather than in a list per vertex: a 250k-vertex mesh's
 /// quarter million small allocations were a quarter of the smoothing's time.
-pub fn vertex_neighbours(m: &TriangleMesh) -> (Vec<usize>, Vec<u32>) {
-    let n = m.positions.len();
+pub fn vertex_neighbours(n: usize, triangles: &[[u32; 3]]) -> (Vec<usize>, Vec<u32>) {
     // Every triangle edge files each end at the other: two entries per corner.
     let mut first = vec![0usize; n + 1];
-    for t in &m.triangles {
+    for t in triangles {
         for &v in t {
             first[v as usize + 1] += 2;
         }
@@ -25,7 +24,7 @@ pub fn vertex_neighbours(m: &TriangleMesh) -> (Vec<usize>, Vec<u32>) {
     }
     let mut filled = first[..n].to_vec();
     let mut flat = vec![0u32; first[n]];
-    for t in &m.triangles {
+    for t in triangles {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
             flat[filled[a as usize]] = b;
@@ -61,7 +60,7 @@ pub fn taubin(m: &mut TriangleMesh, iterations: usize, lambda: f32, mu: f32) {
     if iterations == 0 || m.positions.is_empty() {
         return;
     }
-    let (start, adj) = vertex_neighbours(m);
+    let (start, adj) = vertex_neighbours(m.positions.len(), &m.triangles);
     // In SIMD lanes (`Vec3A`, 16 bytes): the same IEEE operation per component as `Vec3`'s,
     // so the same values, with one aligned load per neighbour.
     let mut cur: Vec<Vec3A> = m.positions.iter().map(|&p| p.into()).collect();
@@ -144,7 +143,7 @@ mod tests {
                 lists[b as usize].push(a);
             }
         }
-        let (start, adj) = vertex_neighbours(&m);
+        let (start, adj) = vertex_neighbours(m.positions.len(), &m.triangles);
         assert_eq!(start.len(), m.positions.len() + 1);
         for (v, l) in lists.iter_mut().enumerate() {
             l.sort_unstable();
@@ -156,7 +155,7 @@ mod tests {
 
     /// Mean distance of vertices from their neighbours' mean.
     fn roughness(m: &TriangleMesh) -> f32 {
-        let (start, adj) = vertex_neighbours(m);
+        let (start, adj) = vertex_neighbours(m.positions.len(), &m.triangles);
         let mut s = 0.0;
         for v in 0..m.positions.len() {
             let nb = &adj[start[v]..start[v + 1]];

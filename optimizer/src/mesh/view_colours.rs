@@ -113,43 +113,9 @@ pub fn colour_from_views(
 /// picture's colour.
 pub fn fill_from_seen(triangles: &[[u32; 3]], colours: &mut [[f32; 3]], seen: &[bool]) {
     let n = colours.len();
-    // Vertex adjacency in compressed rows (each triangle's three edges, both ways).
-    let mut degree = vec![0u32; n + 1];
-    for t in triangles {
-        for &v in t {
-            degree[v as usize + 1] += 2;
-        }
-    }
-    for i in 0..n {
-        degree[i + 1] += degree[i];
-    }
-    let mut next = degree.clone();
-    let mut neighbours = vec![0u32; degree[n] as usize];
-    for t in triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            neighbours[next[a as usize] as usize] = b;
-            next[a as usize] += 1;
-            neighbours[next[b as usize] as usize] = a;
-            next[b as usize] += 1;
-        }
-    }
-    // Each row sorted and its repeats (an edge shared by two triangles) moved out of the
-    // row's used length, so every neighbour counts once.
-    let mut used = vec![0u32; n];
-    for v in 0..n {
-        let row = &mut neighbours[degree[v] as usize..degree[v + 1] as usize];
-        row.sort_unstable();
-        let mut k = 0;
-        for i in 0..row.len() {
-            if i == 0 || row[i] != row[k - 1] {
-                row[k] = row[i];
-                k += 1;
-            }
-        }
-        used[v] = k as u32;
-    }
-    let around = |v: usize| &neighbours[degree[v] as usize..(degree[v] + used[v]) as usize];
+    // Each vertex's distinct edge neighbours, so every neighbour counts once.
+    let (start, neighbours) = super::smoothing::vertex_neighbours(n, triangles);
+    let around = |v: usize| &neighbours[start[v]..start[v + 1]];
     let mut done = seen.to_vec();
     let mut layer: Vec<usize> = (0..n)
         .filter(|&v| !done[v] && around(v).iter().any(|&u| done[u as usize]))
