@@ -679,7 +679,9 @@ fn final_grids(problem: &Problem, st: &mut OptimState) -> FinalGrids {
             cfg.iters,
         );
         st.field.evaluate(fp, &mut occ, &mut dens);
-        report.isolated_voxels += drop_small_solids(&mut st.field, &occ, cfg.mesh.iso, &cfg.pac);
+        let final_min_size = cfg.pac.size_limits(cfg.mesh.single_part).1;
+        report.isolated_voxels +=
+            drop_small_solids(&mut st.field, &occ, cfg.mesh.iso, final_min_size, &cfg.pac);
         st.pac.push(report);
         st.field.evaluate(fp, &mut occ, &mut dens);
     }

@@ -339,6 +339,35 @@ impl BlockGrid {
             });
     }
 
+    /// Sizes the arrays for an `n`³ grid in blocks of `size`, every maximum 0: the blocks of
+    /// an empty volume, for [`BlockGrid::include`] to raise voxel by voxel.
+    pub fn clear(&mut self, n: usize, size: usize) {
+        self.prepare(n, size);
+        self.max.fill(0.0);
+    }
+
+    /// Raises the maximum of every block covering voxel `v` to `value` (at least); `value`
+    /// 0 on a grid whose other voxels are all 0 resets those blocks. Over a density that is
+    /// zero but at some voxels, including each of them gives the maxima [`BlockGrid::build`]
+    /// gives: the maximum over a block's covered voxels, 0 where they are all zero.
+    pub fn include(&mut self, v: [usize; 3], value: f32) {
+        let (size, nb) = (self.size, self.blocks);
+        // Block b covers voxels b·size ..= b·size + size, so a voxel on a block's first
+        // layer is also covered by the block before it.
+        let span = |c: usize| {
+            let b = c / size;
+            (if c.is_multiple_of(size) && b > 0 { b - 1 } else { b })..=b
+        };
+        for bz in span(v[2]) {
+            for by in span(v[1]) {
+                for bx in span(v[0]) {
+                    let m = &mut self.max[(bz * nb + by) * nb + bx];
+                    *m = if value == 0.0 { 0.0 } else { m.max(value) };
+                }
+            }
+        }
+    }
+
     /// Largest density a trilinear stencil with this base can see.
     #[inline]
     pub fn max_at(&self, base: [usize; 3]) -> f32 {

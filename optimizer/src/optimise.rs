@@ -362,6 +362,7 @@ pub fn run_pac(
         density,
         &scoring,
         &problem.cfg.pac,
+        problem.cfg.pac.size_limits(problem.cfg.mesh.single_part).0,
         it,
         problem.cfg.render.block_size,
     )

@@ -269,3 +269,139 @@ fn ivp_floor_raises_internal_voxels_to_the_floor_and_nothing_else() {
     assert_eq!(ivp_floor(&mut logits, &interior, p, &loss), 0);
     assert_eq!(logits, before);
 }
+
+#[test]
+fn a_component_rendered_over_its_own_box_gives_the_full_render_bits() {
+    use optimizer::render::{
+        design_views, render_alpha_in_box, render_view, MarchSettings, Volume,
+    };
+    use optimizer::BlockGrid;
+    let settings = MarchSettings {
+        termination: 1e-3,
+        skip: 1e-4,
+    };
+    for projection in [Projection::Perspective, Projection::Orthographic] {
+        let scene = common::scene(projection);
+        let geom = GridGeometry::new(&scene, 32);
+        let angle = scenes::centre_angle(&scene.viewer);
+        let views = design_views(&scene, &angle, 48, 40);
+        let spacing = scene.object.extent / 64.0;
+        // Boxes in the middle, on block boundaries and against three of the grid's faces.
+        for (lo, hi) in [
+            ([10, 12, 9], [13, 14, 15]),
+            ([8, 4, 16], [12, 8, 20]),
+            ([26, 14, 12], [31, 20, 16]),
+            ([12, 26, 12], [16, 31, 31]),
+        ] {
+            let inside = |c: [usize; 3]| (0..3).all(|a| (lo[a]..=hi[a]).contains(&c[a]));
+            let density: Vec<f32> = (0..geom.len())
+                .map(|i| {
+                    if inside(geom.coords(i)) {
+                        0.2 + ((i * 7919) % 101) as f32 / 130.0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let mut full = BlockGrid::default();
+            full.build(&geom, &density, 4);
+            let mut sparse = BlockGrid::default();
+            sparse.clear(geom.n, 4);
+            for i in (0..geom.len()).filter(|&i| density[i] > 0.0) {
+                sparse.include(geom.coords(i), density[i]);
+            }
+            assert_eq!(full.max, sparse.max, "{projection} {lo:?}");
+            let vol = Volume {
+                geom: &geom,
+                density: &density,
+                colour: None,
+                blocks: &sparse,
+            };
+            let mut seen = false;
+            for view in &views {
+                let whole: Vec<u32> = render_view(&vol, view, spacing, &settings)
+                    .iter()
+                    .map(|p| p.alpha.to_bits())
+                    .collect();
+                let boxed: Vec<u32> = render_alpha_in_box(&vol, view, spacing, &settings, lo, hi)
+                    .iter()
+                    .map(|a| a.to_bits())
+                    .collect();
+                seen |= whole.iter().any(|&b| b != 0);
+                assert_eq!(whole, boxed, "{projection} {lo:?}");
+            }
+            assert!(seen, "{projection} {lo:?}: in neither view");
+            // Including zeros resets the blocks of a volume that is otherwise empty.
+            for i in (0..geom.len()).filter(|&i| density[i] > 0.0) {
+                sparse.include(geom.coords(i), 0.0);
+            }
+            assert!(sparse.max.iter().all(|&m| m == 0.0));
+        }
+    }
+}
+
+#[test]
+fn pac_scores_small_parts_when_parts_are_allowed_and_drops_them_for_one_part() {
+    // A correct small part (a cube of 5³ = 125 voxels) under the released code's size limit,
+    // 0.1% of the 64³ grid (262 voxels): a one-part print drops it unscored, a design whose
+    // parts are allowed scores it and keeps it (the paper's PAC has no size limit).
+    let cfg = |single_part: bool| {
+        let mut c = DesignConfig {
+            grid: 64,
+            ..Default::default()
+        };
+        c.mesh.single_part = single_part;
+        c
+    };
+    assert_eq!(PacConfig::default().size_limits(true), (0.001, 0.001));
+    assert_eq!(PacConfig::default().size_limits(false), (0.0, 0.0));
+    let set = PacConfig {
+        min_size: Some(0.01),
+        ..Default::default()
+    };
+    assert_eq!(set.size_limits(false), (0.01, 0.0));
+    for single_part in [true, false] {
+        let o = common::problem_for(
+            common::scene(Projection::Perspective),
+            cfg(single_part),
+            &|g| {
+                let big = common::cube(g, 12, 32);
+                (0..g.len())
+                    .map(|i| {
+                        let small = g.coords(i).iter().all(|&c| (40..45).contains(&c));
+                        big[i].max(small as u8 as f32)
+                    })
+                    .collect()
+            },
+        );
+        let problem = o.problem();
+        let geom = o.geom;
+        let mut field = DesignField::new(geom, &o.cfg.field, 1);
+        for i in 0..geom.len() {
+            let c = geom.coords(i);
+            let solid = c.iter().all(|&c| (12..32).contains(&c))
+                || c.iter().all(|&c| (40..45).contains(&c));
+            field.logits[i] = if solid { 5.0 } else { -8.0 };
+        }
+        let p = DensityParams {
+            t1: 1.0,
+            t2: 1.0,
+            b: 0.0,
+        };
+        let (mut occ, mut dens) = (Vec::new(), Vec::new());
+        field.evaluate(p, &mut occ, &mut dens);
+        let report = run_pac(&problem, &mut field, &dens, 0.15, &dens, 0);
+        let small_kept = field.logits[geom.index(42, 42, 42)] == 5.0;
+        if single_part {
+            assert_eq!((report.scored, report.too_small), (1, 1), "{report:?}");
+            assert!(!small_kept, "{report:?}");
+        } else {
+            assert_eq!(
+                (report.scored, report.too_small, report.kept),
+                (2, 0, 2),
+                "{report:?}"
+            );
+            assert!(small_kept, "{report:?}");
+        }
+    }
+}

@@ -18,5 +18,5 @@ pub use ray_sampler::{
     DesignView, RayBatch, RayPoints, DIRECT, MIRROR,
 };
 pub use raymarcher::{backward, forward, stencil, MarchSettings, Pixel, Point, Stencil, Volume};
-pub use render_view::{mask_metrics, render_view};
+pub use render_view::{mask_metrics, render_alpha_in_box, render_view};
 pub use volume_renderer::VolumeRenderer;

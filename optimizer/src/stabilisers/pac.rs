@@ -21,7 +21,7 @@ use super::pwa::ViewTargets;
 use crate::error::{ConfigError, EVERY_AT_LEAST_ONE};
 use crate::field::{BlockGrid, DesignField};
 use crate::mesh::{label_components, label_components_with, member_neighbours};
-use crate::render::render_view;
+use crate::render::render_alpha_in_box;
 use crate::render::DesignView;
 use crate::render::{MarchSettings, Volume};
 use serde::{Deserialize, Serialize};
@@ -41,13 +41,16 @@ pub struct PacConfig {
     pub t2_factor: f32,
     /// … connected through faces (true, the paper) or also through edges and corners.
     pub face_connected: bool,
-    /// Components under this share of the grid's voxels are dropped unscored (0.001, the
-    /// released code; the paper names no limit: 0 scores every component, which measured no
-    /// better, docs/stabilisers.md).
-    pub min_size: f32,
+    /// Components under this share of the grid's voxels are dropped unscored. Unset (the
+    /// default): [`SINGLE_PART_MIN_SIZE`] (0.001, the released code's limit) for a one-part
+    /// print (`[mesh] single_part`), where a speck would need a strut; 0 when parts are
+    /// allowed, so that every component is judged by its alignment, as the paper's PAC
+    /// does. A size limit relative to the grid drops small valid strokes (a CJK glyph's dots
+    /// are a few hundred voxels at 128³ against 2,097 for 0.1%; docs/stabilisers.md).
+    pub min_size: Option<f32>,
     /// The final clean-up at the iso level removes separate solid pieces under this share of
-    /// the grid (0.001; see [`drop_small_solids`]).
-    pub final_min_size: f32,
+    /// the grid (see [`drop_small_solids`]); unset: as `min_size`.
+    pub final_min_size: Option<f32>,
     /// Alignment threshold: components scoring below it are removed unless they pay for
     /// themselves (0.5).
     pub tau: f32,
@@ -76,8 +79,8 @@ impl Default for PacConfig {
             min_threshold: 0.15,
             t2_factor: 0.3,
             face_connected: true,
-            min_size: 0.001,
-            final_min_size: 0.001,
+            min_size: None,
+            final_min_size: None,
             tau: 0.5,
             keep_paying: true,
             min_gain: 1.0,
@@ -89,14 +92,32 @@ impl Default for PacConfig {
     }
 }
 
+/// The released code's size limit of PAC's components, as a share of the grid's voxels: the
+/// default of a one-part print.
+pub const SINGLE_PART_MIN_SIZE: f32 = 0.001;
+
 impl PacConfig {
+    /// `(min_size, final_min_size)` in force: as set, else [`SINGLE_PART_MIN_SIZE`] for a
+    /// one-part print and 0 when parts are allowed.
+    pub fn size_limits(&self, single_part: bool) -> (f32, f32) {
+        let default = if single_part {
+            SINGLE_PART_MIN_SIZE
+        } else {
+            0.0
+        };
+        (
+            self.min_size.unwrap_or(default),
+            self.final_min_size.unwrap_or(default),
+        )
+    }
+
     pub fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::finite(&[
             ("pac.start", self.start),
             ("pac.min_threshold", self.min_threshold),
             ("pac.t2_factor", self.t2_factor),
-            ("pac.min_size", self.min_size),
-            ("pac.final_min_size", self.final_min_size),
+            ("pac.min_size", self.min_size.unwrap_or(0.0)),
+            ("pac.final_min_size", self.final_min_size.unwrap_or(0.0)),
             ("pac.tau", self.tau),
             ("pac.min_gain", self.min_gain),
             ("pac.final_threshold", self.final_threshold),
@@ -237,6 +258,7 @@ pub fn pac(
     density: &[f32],
     scoring: &PacScoring,
     cfg: &PacConfig,
+    min_size: f32,
     iter: usize,
     block_size: usize,
 ) -> PacReport {
@@ -247,39 +269,50 @@ pub fn pac(
     } else {
         label_components(&geom, &member)
     };
-    let min_size = ((cfg.min_size * geom.len() as f32).ceil() as usize).max(1);
+    let min_size = ((min_size * geom.len() as f32).ceil() as usize).max(1);
+    let members = voxels_by_label(&labels, &sizes);
     let mut scored_labels: Vec<usize> = Vec::new();
     let mut renders: Vec<[Vec<f32>; 2]> = Vec::new();
     let mut too_small = 0;
+    // One component at a time in an otherwise empty volume: its voxels are written into
+    // `buf` and its blocks raised, it is rendered over its own pixel box, and both are
+    // cleared again (a full-grid fill and block build per component cost more than its
+    // render).
     let mut buf = vec![0.0f32; geom.len()];
     let mut blocks = BlockGrid::default();
+    blocks.clear(geom.n, block_size);
     for (k, &size) in sizes.iter().enumerate().skip(1) {
         if size < min_size {
             too_small += 1;
             continue;
         }
-        for (i, b) in buf.iter_mut().enumerate() {
-            *b = if labels[i] == k as u32 {
-                density[i]
-            } else {
-                0.0
-            };
+        let voxels = &members[k];
+        let (mut lo, mut hi) = ([usize::MAX; 3], [0usize; 3]);
+        for &i in voxels {
+            let i = i as usize;
+            buf[i] = density[i];
+            let c = geom.coords(i);
+            blocks.include(c, density[i]);
+            for a in 0..3 {
+                lo[a] = lo[a].min(c[a]);
+                hi[a] = hi[a].max(c[a]);
+            }
         }
-        blocks.build(&geom, &buf, block_size);
         let vol = Volume {
             geom: &geom,
             density: &buf,
             colour: None,
             blocks: &blocks,
         };
-        let alpha = |v: &DesignView| -> Vec<f32> {
-            render_view(&vol, v, scoring.spacing, &scoring.settings)
-                .iter()
-                .map(|p| p.alpha)
-                .collect()
+        let alpha = |v: &DesignView| {
+            render_alpha_in_box(&vol, v, scoring.spacing, &scoring.settings, lo, hi)
         };
         renders.push([alpha(&scoring.views[0]), alpha(&scoring.views[1])]);
         scored_labels.push(k);
+        for &i in voxels {
+            buf[i as usize] = 0.0;
+            blocks.include(geom.coords(i as usize), 0.0);
+        }
     }
     let scores = screen_components(&renders, scoring.targets, cfg);
     let rescued = scores
@@ -326,19 +359,36 @@ pub fn pac(
     }
 }
 
+/// The voxel indices of each label (`labels` from a component labelling with `sizes[k]`
+/// voxels of label `k`), in increasing index order.
+fn voxels_by_label(labels: &[u32], sizes: &[usize]) -> Vec<Vec<u32>> {
+    let mut members: Vec<Vec<u32>> = sizes
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| Vec::with_capacity(if k == 0 { 0 } else { s }))
+        .collect();
+    for (i, &l) in labels.iter().enumerate() {
+        if l != 0 {
+            members[l as usize].push(i as u32);
+        }
+    }
+    members
+}
+
 /// Final clean-up at the iso level: removes solid (`value > iso`) 6-connected components
-/// smaller than `final_min_size` of the grid that the final PAC's coarser threshold joined to a
+/// smaller than `min_size` (`final_min_size` in force) of the grid that the final PAC's coarser threshold joined to a
 /// kept one. Returns the number of voxels removed.
 pub fn drop_small_solids(
     field: &mut DesignField,
     value: &[f32],
     iso: f32,
+    min_size: f32,
     cfg: &PacConfig,
 ) -> usize {
     let geom = field.geom;
     let member: Vec<bool> = value.iter().map(|&v| v > iso).collect();
     let (labels, sizes) = label_components_with(&geom, &member, false);
-    let min_size = ((cfg.final_min_size * geom.len() as f32).ceil() as usize).max(1);
+    let min_size = ((min_size * geom.len() as f32).ceil() as usize).max(1);
     let largest = (1..sizes.len()).max_by_key(|&k| (sizes[k], std::cmp::Reverse(k)));
     let mut removed = 0;
     for i in 0..geom.len() {
