@@ -356,7 +356,11 @@ impl BlockGrid {
         // layer is also covered by the block before it.
         let span = |c: usize| {
             let b = c / size;
-            (if c.is_multiple_of(size) && b > 0 { b - 1 } else { b })..=b
+            (if c.is_multiple_of(size) && b > 0 {
+                b - 1
+            } else {
+                b
+            })..=b
         };
         for bz in span(v[2]) {
             for by in span(v[1]) {
