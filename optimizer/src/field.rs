@@ -346,11 +346,21 @@ impl BlockGrid {
         self.max.fill(0.0);
     }
 
-    /// Raises the maximum of every block covering voxel `v` to `value` (at least); `value`
-    /// 0 on a grid whose other voxels are all 0 resets those blocks. Over a density that is
-    /// zero but at some voxels, including each of them gives the maxima [`BlockGrid::build`]
-    /// gives: the maximum over a block's covered voxels, 0 where they are all zero.
+    /// Raises the maximum of every block covering voxel `v` to `value` (at least). Over a
+    /// density that is zero but at some voxels, including each of them gives the maxima
+    /// [`BlockGrid::build`] gives: the maximum over a block's covered voxels, 0 where they
+    /// are all zero.
     pub fn include(&mut self, v: [usize; 3], value: f32) {
+        self.for_blocks_covering(v, |m| *m = m.max(value));
+    }
+
+    /// Sets the maximum of every block covering voxel `v` back to 0: after the voxels of a
+    /// volume that is otherwise empty are cleared, resetting each of them empties the grid.
+    pub fn reset(&mut self, v: [usize; 3]) {
+        self.for_blocks_covering(v, |m| *m = 0.0);
+    }
+
+    fn for_blocks_covering(&mut self, v: [usize; 3], mut f: impl FnMut(&mut f32)) {
         let (size, nb) = (self.size, self.blocks);
         // Block b covers voxels b·size ..= b·size + size, so a voxel on a block's first
         // layer is also covered by the block before it.
@@ -365,8 +375,7 @@ impl BlockGrid {
         for bz in span(v[2]) {
             for by in span(v[1]) {
                 for bx in span(v[0]) {
-                    let m = &mut self.max[(bz * nb + by) * nb + bx];
-                    *m = if value == 0.0 { 0.0 } else { m.max(value) };
+                    f(&mut self.max[(bz * nb + by) * nb + bx]);
                 }
             }
         }

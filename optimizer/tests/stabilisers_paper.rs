@@ -331,9 +331,9 @@ fn a_component_rendered_over_its_own_box_gives_the_full_render_bits() {
                 assert_eq!(whole, boxed, "{projection} {lo:?}");
             }
             assert!(seen, "{projection} {lo:?}: in neither view");
-            // Including zeros resets the blocks of a volume that is otherwise empty.
+            // Resetting every voxel empties the blocks of a volume that is otherwise empty.
             for i in (0..geom.len()).filter(|&i| density[i] > 0.0) {
-                sparse.include(geom.coords(i), 0.0);
+                sparse.reset(geom.coords(i));
             }
             assert!(sparse.max.iter().all(|&m| m == 0.0));
         }

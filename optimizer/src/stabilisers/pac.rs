@@ -311,7 +311,7 @@ pub fn pac(
         scored_labels.push(k);
         for &i in voxels {
             buf[i as usize] = 0.0;
-            blocks.include(geom.coords(i as usize), 0.0);
+            blocks.reset(geom.coords(i as usize));
         }
     }
     let scores = screen_components(&renders, scoring.targets, cfg);
