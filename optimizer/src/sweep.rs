@@ -109,12 +109,17 @@ fn sweep_row(
             };
             pen.run(n, inp.occ, row, x0, x1, go, loss);
         }
-        // Chain rule to the logits: ρ = clip(o·t2), o = sigmoid(t1·l − b).
-        for x in x0..x1 {
-            let o = occ[x];
-            let through_density = if o * t2 < 1.0 { gd[x] * t2 } else { 0.0 };
-            gl[x] = (through_density + go[x]) * t1 * o * (1.0 - o);
+        let run = (&occ[x0..x1], &gd[x0..x1], &go[x0..x1]);
+        let run_gl = &mut gl[x0..x1];
+        #[cfg(target_arch = "x86_64")]
+        if crate::cpu::has_v3() {
+            // SAFETY: the features chain_rule_v3 is compiled for were detected.
+            unsafe { chain_rule_v3(run.0, run.1, run.2, run_gl, t1, t2) };
+        } else {
+            chain_rule(run.0, run.1, run.2, run_gl, t1, t2);
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        chain_rule(run.0, run.1, run.2, run_gl, t1, t2);
         inp.adam.run(
             &mut p[x0..x1],
             &mut m[x0..x1],
@@ -123,6 +128,29 @@ fn sweep_row(
             Some(&frozen[x0..x1]),
         );
     }
+}
+
+/// The chain rule to the logits over a run: ρ = clip(o·t2), o = sigmoid(t1·l − b), so
+/// `gl = (∂L/∂ρ·t2 where ρ is not clipped + ∂L/∂o)·t1·o·(1 − o)`.
+#[inline(always)]
+fn chain_rule(occ: &[f32], gd: &[f32], go: &[f32], gl: &mut [f32], t1: f32, t2: f32) {
+    let len = gl.len();
+    let (occ, gd, go) = (&occ[..len], &gd[..len], &go[..len]);
+    for x in 0..len {
+        let o = occ[x];
+        let through_density = if o * t2 < 1.0 { gd[x] * t2 } else { 0.0 };
+        gl[x] = (through_density + go[x]) * t1 * o * (1.0 - o);
+    }
+}
+
+/// [`chain_rule`] compiled for x86-64-v3 (`crate::cpu`): 8 lanes, the same bits.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`crate::cpu::has_v3`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn chain_rule_v3(occ: &[f32], gd: &[f32], go: &[f32], gl: &mut [f32], t1: f32, t2: f32) {
+    chain_rule(occ, gd, go, gl, t1, t2)
 }
 
 #[cfg(test)]

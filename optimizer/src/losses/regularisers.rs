@@ -199,6 +199,82 @@ fn voxel_terms(
     (acc, [r * r, tv, out * o, out * o * (1.0 - o)])
 }
 
+/// The gradient of voxels `a..b` of a row (every one with both x neighbours, `a ≥ 1`), added
+/// to `g`: the arithmetic of [`voxel`] on equal-length slices, so the loop runs without
+/// bounds checks and vectorises (it was scalar, the density sweep's largest cost).
+#[inline(always)]
+fn run_inner(
+    a: usize,
+    b: usize,
+    o: &[&[f32]; 5],
+    r: &[&[f32]; 5],
+    inside: &[bool],
+    k: &VoxelWeights,
+    g: &mut [f32],
+) {
+    let (c, xm, xp) = (&o[0][a..b], &o[0][a - 1..b - 1], &o[0][a + 1..b + 1]);
+    let on: [&[f32]; 4] = std::array::from_fn(|j| &o[j + 1][a..b]);
+    let (rc, rxm, rxp) = (&r[0][a..b], &r[0][a - 1..b - 1], &r[0][a + 1..b + 1]);
+    let rn: [&[f32]; 4] = std::array::from_fn(|j| &r[j + 1][a..b]);
+    let g = &mut g[a..b];
+    if inside.is_empty() {
+        run_slices::<false>(c, xm, xp, on, rc, rxm, rxp, rn, &[], k, g);
+    } else {
+        run_slices::<true>(c, xm, xp, on, rc, rxm, rxp, rn, &inside[a..b], k, g);
+    }
+}
+
+/// [`run_inner`]'s loop over slices of one length (checked once, so the loop has no bounds
+/// checks); `INSIDE`: `inside` holds the interior flags (otherwise no voxel is interior).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn run_slices<const INSIDE: bool>(
+    c: &[f32],
+    xm: &[f32],
+    xp: &[f32],
+    on: [&[f32]; 4],
+    rc: &[f32],
+    rxm: &[f32],
+    rxp: &[f32],
+    rn: [&[f32]; 4],
+    inside: &[bool],
+    k: &VoxelWeights,
+    g: &mut [f32],
+) {
+    let len = g.len();
+    assert!([c, xm, xp, rc, rxm, rxp].iter().all(|s| s.len() == len));
+    assert!(on.iter().chain(rn.iter()).all(|s| s.len() == len));
+    assert!(!INSIDE || inside.len() == len);
+    let (on0, on1, on2, on3) = (&on[0][..len], &on[1][..len], &on[2][..len], &on[3][..len]);
+    let (rn0, rn1, rn2, rn3) = (&rn[0][..len], &rn[1][..len], &rn[2][..len], &rn[3][..len]);
+    let (c, xm, xp) = (&c[..len], &xm[..len], &xp[..len]);
+    let (rc, rxm, rxp) = (&rc[..len], &rxm[..len], &rxp[..len]);
+    for j in 0..len {
+        let nb = [xm[j], xp[j], on0[j], on1[j], on2[j], on3[j]];
+        let rnb = [rxm[j], rxp[j], rn0[j], rn1[j], rn2[j], rn3[j]];
+        let outside = if INSIDE { !inside[j] } else { true };
+        g[j] += voxel_terms(c[j], nb, rc[j], rnb, outside, k).0;
+    }
+}
+
+/// [`run_inner`] compiled for x86-64-v3 (`crate::cpu`): 8 lanes instead of 4, the same bits.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA ([`crate::cpu::has_v3`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_inner_v3(
+    a: usize,
+    b: usize,
+    o: &[&[f32]; 5],
+    r: &[&[f32]; 5],
+    inside: &[bool],
+    k: &VoxelWeights,
+    g: &mut [f32],
+) {
+    run_inner(a, b, o, r, inside, k, g)
+}
+
 /// The Laplacian's residual `o_i − mean of its 6 neighbours` of every live voxel with all 6
 /// neighbours (0 for the other live voxels). Entries off the live set are not written: they
 /// must already be zero, as the gradient gathers read them without a membership test.
@@ -320,8 +396,16 @@ impl<'a> DensityRegulariser<'a> {
                 for (x, xm, xp) in (x0..a.min(x1)).map(clamped) {
                     voxel::<false>(x, xm, xp, &o, &r, inside, k, g, sums);
                 }
-                for x in a..b {
-                    voxel::<false>(x, x - 1, x + 1, &o, &r, inside, k, g, sums);
+                if a < b {
+                    #[cfg(target_arch = "x86_64")]
+                    if crate::cpu::has_v3() {
+                        // SAFETY: the features run_inner_v3 is compiled for were detected.
+                        unsafe { run_inner_v3(a, b, &o, &r, inside, k, g) };
+                    } else {
+                        run_inner(a, b, &o, &r, inside, k, g);
+                    }
+                    #[cfg(not(target_arch = "x86_64"))]
+                    run_inner(a, b, &o, &r, inside, k, g);
                 }
                 for (x, xm, xp) in (b.max(a).max(x0)..x1).map(clamped) {
                     voxel::<false>(x, xm, xp, &o, &r, inside, k, g, sums);
@@ -560,5 +644,75 @@ mod tests {
             "{fd} vs {}",
             gc[i][0]
         );
+    }
+
+    /// The vectorised inner loop (baseline and x86-64-v3) against the scalar per-voxel path
+    /// the loss-logging iterations take, bit for bit, with and without an interior, on rows
+    /// whose runs cover the borders and odd lengths.
+    #[test]
+    fn the_vectorised_run_gives_the_scalar_bits() {
+        let n = 37;
+        let geom = GridGeometry {
+            n,
+            min: Vec3::ZERO,
+            voxel: 1.0,
+        };
+        let len = geom.len();
+        let occ: Vec<f32> = (0..len)
+            .map(|i| ((i * 7919) % 1009) as f32 / 1009.0)
+            .collect();
+        let mask: Vec<bool> = (0..len).map(|i| (i * 31) % 7 < 3).collect();
+        let w = RegWeights {
+            laplacian: 0.05,
+            tv: 0.01,
+            sparsity: 0.01,
+            binarisation: 0.02,
+            tv_eps: 1e-3,
+        };
+        let live = LiveSet::everything(n);
+        let mut residual = vec![0.0; len];
+        laplacian_residuals(&geom, &occ, &live, &mut residual);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for interior in [&[][..], &mask[..]] {
+            let reg = DensityRegulariser::new(&geom, &occ, interior, w, &residual);
+            for row in [0, 1, 5 * n + 3, n * n / 2, n * n - 1] {
+                let o = rows(&occ, n, row);
+                let r = rows(&residual, n, row);
+                let inside = if interior.is_empty() {
+                    &[][..]
+                } else {
+                    &interior[row * n..(row + 1) * n]
+                };
+                for (x0, x1) in [(1, n - 1), (2, 11), (3, 4), (9, 30)] {
+                    let start: Vec<f32> = (0..n).map(|x| x as f32 * 1e-3).collect();
+                    let mut scalar = start.clone();
+                    let mut sums = [0.0; 4];
+                    for x in x0..x1 {
+                        voxel::<true>(
+                            x,
+                            x - 1,
+                            x + 1,
+                            &o,
+                            &r,
+                            inside,
+                            &reg.k,
+                            &mut scalar,
+                            &mut sums,
+                        );
+                    }
+                    let mut simd = start.clone();
+                    run_inner(x0, x1, &o, &r, inside, &reg.k, &mut simd);
+                    assert_eq!(bits(&scalar), bits(&simd), "row {row} {x0}..{x1}");
+                    assert_ne!(bits(&scalar), bits(&start));
+                    #[cfg(target_arch = "x86_64")]
+                    if crate::cpu::has_v3() {
+                        let mut v3 = start.clone();
+                        // SAFETY: the features were detected.
+                        unsafe { run_inner_v3(x0, x1, &o, &r, inside, &reg.k, &mut v3) };
+                        assert_eq!(bits(&scalar), bits(&v3), "v3 row {row} {x0}..{x1}");
+                    }
+                }
+            }
+        }
     }
 }
