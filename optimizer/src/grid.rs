@@ -95,9 +95,11 @@ impl GridGeometry {
         let mut frac = [0.0f32; 3];
         for a in 0..3 {
             // Clamped to be non-negative, so truncation is floor (and avoids a libm call).
+            // Through i32, not usize: x86-64 converts f32 to and from i32 in one instruction
+            // each, to and from u64 in several; the values are the same (0 ≤ v < 2³¹).
             let v = u[a].clamp(0.0, hi);
-            let b = (v as usize).min(self.n.saturating_sub(2));
-            base[a] = b;
+            let b = (v as i32).min(self.n.saturating_sub(2) as i32);
+            base[a] = b as usize;
             frac[a] = v - b as f32;
         }
         Trilinear { base, frac }

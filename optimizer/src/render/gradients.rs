@@ -96,7 +96,7 @@ impl GradBuckets {
     #[inline]
     pub fn file(slab_shift: u32, n: usize, bucket: &mut ChunkBuckets, g: PointGrad) {
         let z = g.pos[2].clamp(0.0, (n - 1) as f32);
-        let z0 = (z as usize).min(n.saturating_sub(2));
+        let z0 = (z as i32).min(n.saturating_sub(2) as i32) as usize;
         let s0 = z0 >> slab_shift;
         let s1 = (z0 + 1) >> slab_shift;
         let d = DensityGrad {
