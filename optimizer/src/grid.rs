@@ -142,58 +142,70 @@ impl GridGeometry {
 /// Marks as occupied (1) every empty (0) voxel of `solid` not 6-connected through empty
 /// voxels to the grid's border (IVP's interior and the mesh step's sealed cavities).
 ///
-/// The voxels reached from the border are a set, whatever order the fill visits them in. The
-/// stack holds each voxel's coordinates packed in one word, so the fill computes no index
-/// divisions (three per voxel were most of its time: it visits every outside voxel).
+/// A scanline flood from the border: each seed is widened to its whole x-run of empty
+/// voxels, which is marked at once, and the neighbour rows (±y, ±z) over that run seed one
+/// voxel per empty run they hold. Most outside voxels lie in long runs, so this visits a
+/// row's run in one pass instead of pushing and popping every voxel (a per-voxel fill was
+/// serial time in every IVP update). The voxels reached are a set, whatever order the fill
+/// visits them in, so the result is that of any flood fill.
 pub fn fill_enclosed(geom: &GridGeometry, solid: &mut [u8]) {
     const OUTSIDE: u8 = 2;
-    const BITS: u32 = 21;
     let n = geom.n;
-    debug_assert!(n < 1 << BITS);
-    let pack = |x: usize, y: usize, z: usize| (x | (y << BITS) | (z << (2 * BITS))) as u64;
-    let mask = (1usize << BITS) - 1;
-    let mut stack: Vec<u64> = Vec::new();
+    if n == 0 {
+        return;
+    }
+    // Seeds: (row index z·n + y, x).
+    let mut stack: Vec<(u32, u32)> = Vec::new();
+    let seed_runs =
+        |solid: &[u8], row: usize, x0: usize, x1: usize, stack: &mut Vec<(u32, u32)>| {
+            let r = &solid[row * n..(row + 1) * n];
+            for x in x0..x1 {
+                if r[x] == 0 && (x == x0 || r[x - 1] != 0) {
+                    stack.push((row as u32, x as u32));
+                }
+            }
+        };
     for z in 0..n {
         for y in 0..n {
-            let row = (z * n + y) * n;
-            let edge_row = z == 0 || y == 0 || z + 1 == n || y + 1 == n;
-            for x in 0..n {
-                let i = row + x;
-                if solid[i] == 0 && (edge_row || x == 0 || x + 1 == n) {
-                    solid[i] = OUTSIDE;
-                    stack.push(pack(x, y, z));
+            let row = z * n + y;
+            if z == 0 || y == 0 || z + 1 == n || y + 1 == n {
+                seed_runs(solid, row, 0, n, &mut stack);
+            } else {
+                for x in [0, n - 1] {
+                    if solid[row * n + x] == 0 {
+                        stack.push((row as u32, x as u32));
+                    }
                 }
             }
         }
     }
-    let p = n * n;
-    while let Some(c) = stack.pop() {
-        let c = c as usize;
-        let (x, y, z) = (c & mask, (c >> BITS) & mask, c >> (2 * BITS));
-        let i = (z * n + y) * n + x;
-        let mut visit = |j: usize, x: usize, y: usize, z: usize| {
-            if solid[j] == 0 {
-                solid[j] = OUTSIDE;
-                stack.push(pack(x, y, z));
-            }
-        };
-        if x > 0 {
-            visit(i - 1, x - 1, y, z);
+    while let Some((row, x)) = stack.pop() {
+        let (row, x) = (row as usize, x as usize);
+        let r = &mut solid[row * n..(row + 1) * n];
+        if r[x] != 0 {
+            continue;
         }
-        if x + 1 < n {
-            visit(i + 1, x + 1, y, z);
+        let mut x0 = x;
+        while x0 > 0 && r[x0 - 1] == 0 {
+            x0 -= 1;
         }
+        let mut x1 = x + 1;
+        while x1 < n && r[x1] == 0 {
+            x1 += 1;
+        }
+        r[x0..x1].fill(OUTSIDE);
+        let (y, z) = (row % n, row / n);
         if y > 0 {
-            visit(i - n, x, y - 1, z);
+            seed_runs(solid, row - 1, x0, x1, &mut stack);
         }
         if y + 1 < n {
-            visit(i + n, x, y + 1, z);
+            seed_runs(solid, row + 1, x0, x1, &mut stack);
         }
         if z > 0 {
-            visit(i - p, x, y, z - 1);
+            seed_runs(solid, row - n, x0, x1, &mut stack);
         }
         if z + 1 < n {
-            visit(i + p, x, y, z + 1);
+            seed_runs(solid, row + n, x0, x1, &mut stack);
         }
     }
     solid

@@ -105,25 +105,32 @@ pub fn interior_mask(geom: &GridGeometry, occ: &[f32], cfg: &IvpConfig, out: &mu
     let mut a: Vec<u8> = occ.par_iter().map(|&o| (o > cfg.occupied) as u8).collect();
     fill_enclosed(geom, &mut a);
     let mut b = vec![0u8; a.len()];
-    // Along one axis with stride `stride`, over lines indexed by (line start) offsets.
+    // Along one axis: a voxel stays when all 2r + 1 voxels of its window on that axis are
+    // set (none is at the grid's edge). Row by row on 0/1 values, the window's minimum, so
+    // the loops are branch-free over x and vectorise.
     let erode = |src: &[u8], dst: &mut [u8], axis: usize| {
-        let stride = [1, n, n * n][axis];
-        dst.par_chunks_mut(n * n).enumerate().for_each(|(z, slab)| {
-            for y in 0..n {
-                for x in 0..n {
-                    let i = (z * n + y) * n + x;
-                    let c = [x, y, z][axis];
-                    let mut all = c >= r && c + r < n;
-                    if all {
-                        let base = i - r * stride;
-                        for k in 0..=2 * r {
-                            if src[base + k * stride] == 0 {
-                                all = false;
-                                break;
-                            }
-                        }
+        dst.par_chunks_mut(n).enumerate().for_each(|(row, out)| {
+            let (y, z) = (row % n, row / n);
+            if axis == 0 {
+                let line = &src[row * n..(row + 1) * n];
+                out.fill(0);
+                if 2 * r < n {
+                    for x in r..n - r {
+                        out[x] = line[x - r..=x + r].iter().fold(1, |m, &v| m.min(v));
                     }
-                    slab[y * n + x] = all as u8;
+                }
+                return;
+            }
+            let (c, stride) = if axis == 1 { (y, n) } else { (z, n * n) };
+            if c < r || c + r >= n {
+                out.fill(0);
+                return;
+            }
+            out.copy_from_slice(&src[row * n..(row + 1) * n]);
+            for k in 0..=2 * r {
+                let start = row * n + k * stride - r * stride;
+                for (o, &v) in out.iter_mut().zip(&src[start..start + n]) {
+                    *o = (*o).min(v);
                 }
             }
         });
@@ -301,6 +308,63 @@ mod tests {
         );
         assert!((l - 0.1 * 0.01).abs() < 1e-6);
         assert!(g[geom.index(5, 5, 5)] < 0.0 && g[geom.index(2, 2, 2)] == 0.0);
+    }
+
+    /// The separable erosion against the cube it stands for: a voxel is interior when every
+    /// voxel of the kernel's cube around it lies in the grid and in the filled solid, on
+    /// random solids, for kernels 3 and 5 and a grid of odd size.
+    #[test]
+    fn interior_is_the_cube_erosion_of_the_filled_solid() {
+        let n = 17;
+        let geom = GridGeometry {
+            n,
+            min: Vec3::ZERO,
+            voxel: 1.0,
+        };
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let occ: Vec<f32> = (0..geom.len())
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                if (state >> 40) % 100 < 93 {
+                    0.9
+                } else {
+                    0.1
+                }
+            })
+            .collect();
+        for kernel in [3usize, 5] {
+            let cfg = IvpConfig {
+                kernel,
+                ..Default::default()
+            };
+            let mut got = Vec::new();
+            interior_mask(&geom, &occ, &cfg, &mut got);
+            let mut solid: Vec<u8> = occ.iter().map(|&o| (o > cfg.occupied) as u8).collect();
+            fill_enclosed(&geom, &mut solid);
+            let r = (kernel / 2) as i64;
+            let mut kept = 0;
+            for i in 0..geom.len() {
+                let c = geom.coords(i).map(|v| v as i64);
+                let mut all = true;
+                for dz in -r..=r {
+                    for dy in -r..=r {
+                        for dx in -r..=r {
+                            let p = [c[0] + dx, c[1] + dy, c[2] + dz];
+                            let inside = p.iter().all(|&v| (0..n as i64).contains(&v));
+                            all &= inside
+                                && solid[geom.index(p[0] as usize, p[1] as usize, p[2] as usize)]
+                                    == 1;
+                        }
+                    }
+                }
+                assert_eq!(got[i], all, "kernel {kernel} at {c:?}");
+                kept += all as usize;
+            }
+            let set = solid.iter().filter(|&&v| v == 1).count();
+            assert!(kept > 0 && kept < set, "kernel {kernel}: {kept} of {set}");
+        }
     }
 
     /// The fill as it was: a stack of indices, coordinates by division.
