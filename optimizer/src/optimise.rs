@@ -493,6 +493,7 @@ fn render_and_backpropagate(
     let n = geom.n;
     let t0 = phases::lap(Phase::Losses, t0);
     ws.renderer.backward(n, &ws.pgrads, field.colours.len() > 1);
+    let t0 = phases::lap(Phase::Backward, t0);
     // Points lie in live blocks only, so only live runs need clearing.
     let live = &ws.live;
     // The colour stage moves no density, so its density gradient is neither cleared nor
@@ -512,7 +513,7 @@ fn render_and_backpropagate(
         plan.move_density,
         plan.move_colour,
     );
-    phases::lap(Phase::Backward, t0);
+    phases::lap(Phase::Scatter, t0);
     terms
 }
 

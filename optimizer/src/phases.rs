@@ -17,8 +17,10 @@ pub enum Phase {
     Forward,
     /// Pixel losses and their gradients.
     Losses,
-    /// Backward march, clearing the gradients, the deterministic scatter.
+    /// The backward march, filing each point's gradient in its chunk's slab buckets.
     Backward,
+    /// Clearing the gradients and the deterministic scatter of the buckets into the grid.
+    Scatter,
     /// IVP's interior mask (every `ivp.update_every` iterations) and the Laplacian residual.
     Regularisers,
     /// The fused density sweep (`crate::sweep`): the regularisers' gradient, IVP's penalty,
@@ -46,12 +48,13 @@ pub enum Phase {
     MeshRange,
 }
 
-const PHASES: [Phase; 10] = [
+const PHASES: [Phase; 11] = [
     Phase::Evaluate,
     Phase::Sample,
     Phase::Forward,
     Phase::Losses,
     Phase::Backward,
+    Phase::Scatter,
     Phase::Regularisers,
     Phase::DensityAdam,
     Phase::ColourTv,
@@ -69,7 +72,7 @@ const MESH_PHASES: [Phase; 6] = [
     Phase::MeshRange,
 ];
 
-static NANOS: [AtomicU64; 16] = [const { AtomicU64::new(0) }; 16];
+static NANOS: [AtomicU64; 17] = [const { AtomicU64::new(0) }; 17];
 /// The live set's share of the grid summed over iterations (parts per million), the
 /// iterations counted, and the ray points the forward march recorded (the non-empty ones,
 /// each an 8-corner gather).
@@ -82,7 +85,8 @@ impl Phase {
             Phase::Sample => "views + ray batch",
             Phase::Forward => "forward march",
             Phase::Losses => "pixel losses",
-            Phase::Backward => "backward + scatter",
+            Phase::Backward => "backward march (filing)",
+            Phase::Scatter => "clear + scatter",
             Phase::Regularisers => "IVP interior + residual",
             Phase::DensityAdam => "density sweep (reg., IVP, Adam)",
             Phase::ColourTv => "colour TV",
