@@ -154,7 +154,8 @@ pub fn fill_enclosed(geom: &GridGeometry, solid: &mut [u8]) {
     if n == 0 {
         return;
     }
-    // Seeds: (row index z·n + y, x).
+    // Seeds: (row index z·n + y, x), both below n² (grids are far smaller than 2¹⁶ a side).
+    debug_assert!(n * n <= u32::MAX as usize);
     let mut stack: Vec<(u32, u32)> = Vec::new();
     let seed_runs =
         |solid: &[u8], row: usize, x0: usize, x1: usize, stack: &mut Vec<(u32, u32)>| {
