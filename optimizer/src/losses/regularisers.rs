@@ -200,7 +200,7 @@ fn voxel_terms(
 }
 
 /// The gradient of voxels `a..b` of a row (every one with both x neighbours, `a ≥ 1`), added
-/// to `g`: the arithmetic of [`voxel`] on equal-length slices, so the loop runs without
+/// to `g`: the arithmetic of [`voxel`] on slices of one length, so the loop runs without
 /// bounds checks and vectorises (it was scalar, the density sweep's largest cost).
 #[inline(always)]
 fn run_inner(
@@ -212,43 +212,38 @@ fn run_inner(
     k: &VoxelWeights,
     g: &mut [f32],
 ) {
-    let (c, xm, xp) = (&o[0][a..b], &o[0][a - 1..b - 1], &o[0][a + 1..b + 1]);
-    let on: [&[f32]; 4] = std::array::from_fn(|j| &o[j + 1][a..b]);
-    let (rc, rxm, rxp) = (&r[0][a..b], &r[0][a - 1..b - 1], &r[0][a + 1..b + 1]);
-    let rn: [&[f32]; 4] = std::array::from_fn(|j| &r[j + 1][a..b]);
-    let g = &mut g[a..b];
     if inside.is_empty() {
-        run_slices::<false>(c, xm, xp, on, rc, rxm, rxp, rn, &[], k, g);
+        run_rows::<false>(a, b, o, r, &[], k, g);
     } else {
-        run_slices::<true>(c, xm, xp, on, rc, rxm, rxp, rn, &inside[a..b], k, g);
+        run_rows::<true>(a, b, o, r, &inside[a..b], k, g);
     }
 }
 
-/// [`run_inner`]'s loop over slices of one length (checked once, so the loop has no bounds
-/// checks); `INSIDE`: `inside` holds the interior flags (otherwise no voxel is interior).
+/// [`run_inner`]'s loop; `INSIDE`: `inside` holds the run's interior flags (otherwise no
+/// voxel is interior).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn run_slices<const INSIDE: bool>(
-    c: &[f32],
-    xm: &[f32],
-    xp: &[f32],
-    on: [&[f32]; 4],
-    rc: &[f32],
-    rxm: &[f32],
-    rxp: &[f32],
-    rn: [&[f32]; 4],
+fn run_rows<const INSIDE: bool>(
+    a: usize,
+    b: usize,
+    o: &[&[f32]; 5],
+    r: &[&[f32]; 5],
     inside: &[bool],
     k: &VoxelWeights,
     g: &mut [f32],
 ) {
-    let len = g.len();
-    assert!([c, xm, xp, rc, rxm, rxp].iter().all(|s| s.len() == len));
-    assert!(on.iter().chain(rn.iter()).all(|s| s.len() == len));
-    assert!(!INSIDE || inside.len() == len);
-    let (on0, on1, on2, on3) = (&on[0][..len], &on[1][..len], &on[2][..len], &on[3][..len]);
-    let (rn0, rn1, rn2, rn3) = (&rn[0][..len], &rn[1][..len], &rn[2][..len], &rn[3][..len]);
-    let (c, xm, xp) = (&c[..len], &xm[..len], &xp[..len]);
-    let (rc, rxm, rxp) = (&rc[..len], &rxm[..len], &rxp[..len]);
+    let len = b - a;
+    // Every slice cut to `len` here, where the compiler sees it, so the loop needs no checks.
+    #[inline(always)]
+    fn cut_at(row: &[f32], from: usize, len: usize) -> &[f32] {
+        &row[from..from + len]
+    }
+    let cut = |row, from| cut_at(row, from, len);
+    let (c, xm, xp) = (cut(o[0], a), cut(o[0], a - 1), cut(o[0], a + 1));
+    let (on0, on1, on2, on3) = (cut(o[1], a), cut(o[2], a), cut(o[3], a), cut(o[4], a));
+    let (rc, rxm, rxp) = (cut(r[0], a), cut(r[0], a - 1), cut(r[0], a + 1));
+    let (rn0, rn1, rn2, rn3) = (cut(r[1], a), cut(r[2], a), cut(r[3], a), cut(r[4], a));
+    let g = &mut g[a..a + len];
+    let inside = if INSIDE { &inside[..len] } else { inside };
     for j in 0..len {
         let nb = [xm[j], xp[j], on0[j], on1[j], on2[j], on3[j]];
         let rnb = [rxm[j], rxp[j], rn0[j], rn1[j], rn2[j], rn3[j]];
