@@ -10,6 +10,7 @@
 //! Where the CPU has AVX the eight child boxes are tested in one 8-lane pass, else in two
 //! 4-lane ones; both give the same hit masks (tested).
 
+use crate::huge::HugeSlice;
 use crate::shape::{TriangleHit, WatertightRay};
 use glam::{Vec3A, Vec4};
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
@@ -292,9 +293,10 @@ impl BoxRay {
 }
 
 pub struct MeshAccel {
-    nodes: Vec<WideNode>,
+    /// On huge pages, as the corners ([`crate::huge`]: the traversal's random reads).
+    nodes: HugeSlice<WideNode>,
     /// Corners in BVH leaf order, so leaves read contiguous memory.
-    corners: Vec<[Vec3A; 3]>,
+    corners: HugeSlice<[Vec3A; 3]>,
     /// Input triangle index of each entry of `corners`.
     original: Vec<u32>,
     /// The CPU has AVX: node tests take the 8-lane path ([`WideNode::slots_avx`]).
@@ -318,9 +320,9 @@ impl MeshAccel {
             BvhBuildParams::slow_build(),
             &mut Duration::default(),
         );
-        let nodes = bvh.nodes.iter().map(WideNode::decode).collect();
+        let nodes: Vec<WideNode> = bvh.nodes.iter().map(WideNode::decode).collect();
         let original = bvh.primitive_indices.clone();
-        let corners = original
+        let corners: Vec<[Vec3A; 3]> = original
             .iter()
             .map(|&i| {
                 let t = &tris[i as usize];
@@ -332,8 +334,8 @@ impl MeshAccel {
         #[cfg(not(target_arch = "x86_64"))]
         let avx = false;
         MeshAccel {
-            nodes,
-            corners,
+            nodes: nodes.into(),
+            corners: corners.into(),
             original,
             avx,
         }

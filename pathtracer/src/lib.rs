@@ -9,7 +9,8 @@
 //! - `camera`: perspective/orthographic camera with a box pixel filter.
 //! - `shape`: watertight ray–triangle test, rectangles, the mirror disk with its frame;
 //!   `rect_pack`: the light rectangles four per SIMD pass.
-//! - `bvh`: the object mesh in an obvhs compressed wide BVH (CWBVH).
+//! - `bvh`: the object mesh in an obvhs compressed wide BVH (CWBVH); `huge`: its arrays on
+//!   transparent huge pages.
 //! - `material`: Lambertian diffuse and the smooth conductor ([`MirrorCoating`]).
 //! - `light`: one-sided rectangular area lights and a constant environment.
 //! - `world`: the scene's shapes, materials and lights together ([`World`]).
@@ -31,6 +32,7 @@ mod bvh;
 mod camera;
 mod error;
 mod fit;
+mod huge;
 mod integrator;
 mod job;
 mod light;

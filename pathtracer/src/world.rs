@@ -2,6 +2,7 @@
 //! mirror disk, the room, table and light rectangles, with their materials and the lights.
 
 use crate::bvh::MeshAccel;
+use crate::huge::HugeSlice;
 use crate::light::{LightSet, RectLight};
 use crate::material::{Bsdf, MirrorCoating};
 use crate::rect_pack::RectPacks;
@@ -78,8 +79,8 @@ struct HitTriangle {
 
 pub struct World {
     accel: MeshAccel,
-    /// Indexed by the BVH's leaf order.
-    hit_triangles: Vec<HitTriangle>,
+    /// Indexed by the BVH's leaf order; on huge pages, as the BVH ([`crate::huge`]).
+    hit_triangles: HugeSlice<HitTriangle>,
     /// Per-vertex colours, sRGB as stored and linear for shading.
     srgb: Vec<[f32; 3]>,
     linear: Vec<Vec3>,
@@ -107,7 +108,7 @@ impl World {
     /// Builds the world. The mesh must be valid ([`TriangleMesh::validate`]).
     pub fn new(scene: &Scene, mesh: &TriangleMesh, options: &WorldOptions) -> World {
         let accel = MeshAccel::new(mesh);
-        let hit_triangles = accel
+        let hit_triangles: Vec<HitTriangle> = accel
             .leaf_order()
             .iter()
             .map(|&i| HitTriangle {
@@ -175,7 +176,7 @@ impl World {
             .map_or((0.0, [0.0; 3]), |f| (f.width, f.colour));
         World {
             accel,
-            hit_triangles,
+            hit_triangles: hit_triangles.into(),
             srgb,
             linear,
             mesh_box,
