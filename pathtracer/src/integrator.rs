@@ -198,7 +198,11 @@ pub fn trace_path_counted<C: RayCounter>(
                     }
                 }
                 let local = sample_cosine_hemisphere(sampler.next_2d());
-                new_dir = Frame::new(n).to_world(local).normalize();
+                // Unit to within a few ulp (an orthonormal frame turning a unit vector,
+                // `sample_cosine_hemisphere`), which every ray test takes as unit; a
+                // `normalize` here (a square root and a division on the chain to the next
+                // traversal) cost 3–4% of a direct view's time.
+                new_dir = Frame::new(n).to_world(local);
                 prev_pdf = local.z * FRAC_1_PI;
                 prev_delta = false;
                 if prev_pdf <= 0.0 {

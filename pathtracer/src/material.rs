@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
-use std::f32::consts::{FRAC_1_PI, TAU};
+use std::f32::consts::{FRAC_1_PI, FRAC_PI_2};
 
 /// The coating of the mirror: a constant RGB reflectance (the scene's `mirror.reflectance`),
 /// or that reflectance times the Fresnel reflectance of a metal, as Mitsuba 3's `conductor`
@@ -144,9 +144,33 @@ impl Frame {
 #[inline]
 pub fn sample_cosine_hemisphere(u: [f32; 2]) -> Vec3 {
     let r = u[0].sqrt();
-    let phi = TAU * u[1];
-    let (s, c) = phi.sin_cos();
+    let (s, c) = sin_cos_turn(u[1]);
     Vec3::new(r * c, r * s, (1.0 - u[0]).max(0.0).sqrt())
+}
+
+/// sin and cos of the angle 2π·`u`, `u` in [0, 1] (the azimuth of a direction sample), by
+/// polynomials on the nearest quarter turn's remainder: within 2.5e-7 of the true values
+/// (tested), against glibc's `sincosf`, a call that took 3% of a direct view's time.
+#[inline(always)]
+pub fn sin_cos_turn(u: f32) -> (f32, f32) {
+    // Nearest quarter turn, and the rest of the angle in [−π/4, π/4] (u·4 − q is exact).
+    let q = (u * 4.0 + 0.5) as i32;
+    let x = (u * 4.0 - q as f32) * FRAC_PI_2;
+    let x2 = x * x;
+    // Taylor series to x⁹ and x⁸: the first terms left out are below 2e-9 and 3e-8 there.
+    let s = x
+        * (1.0
+            + x2 * (-1.0 / 6.0
+                + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0)))));
+    let c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0))));
+    // Turning by q quarters: odd q swaps sine and cosine; the signs follow q's second bit.
+    let (a, b) = if q & 1 != 0 { (c, s) } else { (s, c) };
+    let flip_a = ((q & 2) as u32) << 30;
+    let flip_b = (((q + 1) & 2) as u32) << 30;
+    (
+        f32::from_bits(a.to_bits() ^ flip_a),
+        f32::from_bits(b.to_bits() ^ flip_b),
+    )
 }
 
 /// Lambertian BRDF value `albedo / π`.
@@ -158,6 +182,40 @@ pub fn lambert_f(albedo: Vec3) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The polynomial sine and cosine of a turn fraction match f64's within 2.5e-7 over
+    /// [0, 1], quarter-turn boundaries included.
+    #[test]
+    fn sin_cos_turn_is_accurate() {
+        let mut worst = 0.0f64;
+        let n = 1 << 20;
+        for i in 0..=n {
+            let u = i as f32 / n as f32;
+            let (s, c) = sin_cos_turn(u);
+            let phi = std::f64::consts::TAU * u as f64;
+            worst = worst
+                .max((s as f64 - phi.sin()).abs())
+                .max((c as f64 - phi.cos()).abs());
+        }
+        assert!(worst < 2.5e-7, "worst error {worst:e}");
+    }
+
+    /// Cosine-sampled directions turned into a frame are unit length to a few ulp without
+    /// normalising (the integrator relies on it).
+    #[test]
+    fn frame_turns_cosine_samples_into_unit_directions() {
+        let mut rng = crate::sampler::PixelSampler::new(9, 0, 0);
+        for _ in 0..100_000 {
+            let n = Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) * 2.0 - 1.0;
+            if n.length() < 0.1 {
+                continue;
+            }
+            let local = sample_cosine_hemisphere(rng.next_2d());
+            let d = Frame::new(n.normalize()).to_world(local);
+            assert!((d.length() - 1.0).abs() < 1e-6, "|d| = {}", d.length());
+            assert!(local.z >= 0.0);
+        }
+    }
 
     #[test]
     fn fresnel_limits() {
