@@ -2,9 +2,10 @@
 //! (BVH nodes, triangle corners, per-hit triangle records).
 //!
 //! A 128³ design's nodes and corners take about 30 MB: with 4 KiB pages that is some 7,500
-//! pages, several times what the CPU's second-level TLB maps, so a large share of the
-//! traversal's random loads also miss the TLB and wait for a page walk. On 2 MiB pages the
-//! same data takes 15 TLB entries. Linux backs an anonymous mapping with huge pages when it
+//! pages, more than a current x86 core's second-level TLB maps (1,500–3,000 entries), so
+//! many of the traversal's random loads also miss the TLB and wait for a page walk. On 2 MiB
+//! pages the same data takes 15 TLB entries (measured: +2.6–3.9% on the direct view,
+//! PERFORMANCE.md "Session 18"). Linux backs an anonymous mapping with huge pages when it
 //! is aligned to 2 MiB and marked `MADV_HUGEPAGE` (the `madvise` setting of
 //! `/sys/kernel/mm/transparent_hugepage/enabled`, the usual default); elsewhere, or when the
 //! kernel declines, the array is an ordinary one with the same contents.
