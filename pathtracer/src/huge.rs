@@ -67,8 +67,7 @@ impl<T: Copy> HugeSlice<T> {
         } else {
             bytes
         };
-        let layout = Layout::from_size_align(size, align.max(std::mem::align_of::<T>()))
-            .expect("array layout");
+        let layout = Layout::from_size_align(size, align).expect("array layout");
         // SAFETY: the layout has a non-zero size.
         let raw = unsafe { alloc(layout) };
         let Some(ptr) = NonNull::new(raw.cast::<T>()) else {
@@ -108,12 +107,6 @@ impl<T: Copy> Drop for HugeSlice<T> {
             // SAFETY: allocated in `from_slice` with this layout.
             unsafe { dealloc(self.ptr.as_ptr().cast(), layout) };
         }
-    }
-}
-
-impl<T: Copy + std::fmt::Debug> std::fmt::Debug for HugeSlice<T> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_list().entries(self.iter()).finish()
     }
 }
 
