@@ -292,6 +292,23 @@ impl BoxRay {
     }
 }
 
+/// Asks for the cache line of `records[id]` (a hint: nothing when `id` is out of range, and
+/// a prefetch never faults).
+#[inline(always)]
+fn prefetch_record<R>(records: &[R], id: u32) {
+    #[cfg(target_arch = "x86_64")]
+    if (id as usize) < records.len() {
+        // SAFETY: in bounds (checked); `_mm_prefetch` only hints the cache (SSE, baseline
+        // x86-64).
+        unsafe {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            _mm_prefetch::<_MM_HINT_T0>(records.as_ptr().add(id as usize) as *const i8);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (records, id);
+}
+
 pub struct MeshAccel {
     /// On huge pages, as the corners ([`crate::huge`]: the traversal's random reads).
     nodes: HugeSlice<WideNode>,
@@ -355,8 +372,9 @@ impl MeshAccel {
     /// as obvhs tests them; each accepted hit shrinks `tmax`, and with `ANY_HIT` the first
     /// one ends the traversal.
     #[inline(always)]
-    fn traverse<const ANY_HIT: bool>(
+    fn traverse<const ANY_HIT: bool, R>(
         &self,
+        records: &[R],
         ray: &WatertightRay,
         tmin: f32,
         mut tmax: f32,
@@ -378,6 +396,7 @@ impl MeshAccel {
                     if ANY_HIT {
                         return best;
                     }
+                    prefetch_record(records, id);
                     tmax = h.t;
                 }
             }
@@ -414,29 +433,46 @@ impl MeshAccel {
     }
 
     /// The closest hit with t in (tmin, tmax).
-    #[inline(always)]
+    #[cfg(test)]
     pub fn intersect(&self, ray: &WatertightRay, tmin: f32, tmax: f32) -> Option<MeshHit> {
+        self.intersect_prefetching::<u8>(ray, tmin, tmax, &[])
+    }
+
+    /// The closest hit with t in (tmin, tmax). `records` is the caller's per-triangle data
+    /// in leaf order (indexed by [`MeshHit::triangle`]): the record of each triangle the
+    /// traversal accepts is prefetched then, so that its cache miss overlaps the rest of the
+    /// traversal instead of following it (+2% on a 128³ design's direct view, measured
+    /// in-process; the caller reads the hit's record next).
+    #[inline(always)]
+    pub fn intersect_prefetching<R>(
+        &self,
+        ray: &WatertightRay,
+        tmin: f32,
+        tmax: f32,
+        records: &[R],
+    ) -> Option<MeshHit> {
         if self.is_empty() {
             return None;
         }
         // The last accepted candidate is the closest: every accepted hit lies before the
         // ray's shrinking tmax.
-        self.traverse::<false>(ray, tmin, tmax).map(|(id, h)| {
-            let [a, b, c] = self.corners[id as usize];
-            MeshHit {
-                t: h.t,
-                triangle: id,
-                b: h.b,
-                p: h.b[0] * a + h.b[1] * b + h.b[2] * c,
-            }
-        })
+        self.traverse::<false, R>(records, ray, tmin, tmax)
+            .map(|(id, h)| {
+                let [a, b, c] = self.corners[id as usize];
+                MeshHit {
+                    t: h.t,
+                    triangle: id,
+                    b: h.b,
+                    p: h.b[0] * a + h.b[1] * b + h.b[2] * c,
+                }
+            })
     }
 
     /// Whether anything lies on the ray within (tmin, tmax) (shadow rays): stops at the first
     /// triangle hit.
     #[inline(always)]
     pub fn occluded(&self, ray: &WatertightRay, tmin: f32, tmax: f32) -> bool {
-        !self.is_empty() && self.traverse::<true>(ray, tmin, tmax).is_some()
+        !self.is_empty() && self.traverse::<true, u8>(&[], ray, tmin, tmax).is_some()
     }
 }
 

@@ -8,7 +8,7 @@
 //!
 //! - `camera`: perspective/orthographic camera with a box pixel filter.
 //! - `shape`: watertight ray–triangle test, rectangles, the mirror disk with its frame;
-//!   `rect_pack`: the light rectangles four per SIMD pass.
+//!   `rect_pack`: the light rectangles and the mirror disk four per SIMD pass.
 //! - `bvh`: the object mesh in an obvhs compressed wide BVH (CWBVH); `huge`: its arrays on
 //!   transparent huge pages.
 //! - `material`: Lambertian diffuse and the smooth conductor ([`MirrorCoating`]).

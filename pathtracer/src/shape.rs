@@ -379,7 +379,9 @@ pub struct MirrorDisk {
 }
 
 impl MirrorDisk {
-    #[inline]
+    /// The scalar disk test, the reference the world's SIMD pass (`crate::rect_pack`) is
+    /// tested against.
+    #[cfg(test)]
     pub fn intersect(
         &self,
         origin: Vec3,
@@ -399,14 +401,20 @@ impl MirrorDisk {
         if r2 > self.outer_radius * self.outer_radius {
             return None;
         }
-        let part = if r2 > self.radius * self.radius {
+        Some((t, self.part(r2, denom)))
+    }
+
+    /// The part crossed at squared distance `r2` from the centre (within the outer radius),
+    /// by a ray with `dir · normal = denom`.
+    #[inline]
+    pub fn part(&self, r2: f32, denom: f32) -> DiskPart {
+        if r2 > self.radius * self.radius {
             DiskPart::Frame
         } else if denom < 0.0 {
             DiskPart::Front
         } else {
             DiskPart::Back
-        };
-        Some((t, part))
+        }
     }
 }
 

@@ -5,7 +5,7 @@ use crate::bvh::MeshAccel;
 use crate::huge::HugeSlice;
 use crate::light::{LightSet, RectLight};
 use crate::material::{Bsdf, MirrorCoating};
-use crate::rect_pack::RectPacks;
+use crate::rect_pack::PlanePacks;
 use crate::shape::{recip, AaBox, DiskPart, MirrorDisk, Rect, WatertightRay};
 use glam::{Vec3, Vec3A};
 use scenes::srgb_to_linear;
@@ -89,8 +89,8 @@ pub struct World {
     room: Option<(AaBox, [Vec3; 6])>,
     table: Option<(AaBox, Vec3)>,
     light_rects: Vec<Rect>,
-    /// The same rectangles, four per SIMD pass.
-    light_packs: RectPacks,
+    /// The same rectangles and the mirror disk, four per SIMD pass.
+    plane_packs: PlanePacks,
     disk: MirrorDisk,
     mirror_reflectance: Vec3,
     mirror_eta_k: Option<(Vec3, Vec3)>,
@@ -174,6 +174,12 @@ impl World {
             .frame
             .as_ref()
             .map_or((0.0, [0.0; 3]), |f| (f.width, f.colour));
+        let disk = MirrorDisk {
+            center: m.center,
+            normal: m.normal.normalize(),
+            radius: m.radius,
+            outer_radius: m.radius + frame_width,
+        };
         World {
             accel,
             hit_triangles: hit_triangles.into(),
@@ -182,14 +188,9 @@ impl World {
             mesh_box,
             room,
             table,
-            light_packs: RectPacks::new(&light_rects),
+            plane_packs: PlanePacks::new(&light_rects, Some(&disk)),
             light_rects,
-            disk: MirrorDisk {
-                center: m.center,
-                normal: m.normal.normalize(),
-                radius: m.radius,
-                outer_radius: m.radius + frame_width,
-            },
+            disk,
             mirror_reflectance: v3(m.reflectance),
             mirror_eta_k: options.mirror_coating.eta_k(),
             mirror_back: v3(m.back_colour),
@@ -199,29 +200,25 @@ impl World {
         }
     }
 
-    /// The closest hit along `origin + t·dir`, t in (0, tmax); `dir` must be unit length.
+    /// The analytic shapes' part of [`World::intersect`]: the closest of the mirror, table,
+    /// room and lights nearer than `best_t`, replacing `surface` (the mesh's hit, if any)
+    /// where one is.
     #[inline(always)]
-    pub fn intersect(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
-        let inv_dir = recip(dir);
-        // The box tests run in SIMD lanes: convert once per ray.
-        let (origin_a, inv_a) = (Vec3A::from(origin), Vec3A::from(inv_dir));
-        let mut best_t = tmax;
-        let mut surface = None;
-        let mut mesh_p = Vec3::ZERO;
-        if self.mesh_box.overlaps(origin_a, inv_a, 0.0, best_t) {
-            let wray = WatertightRay::with_inv_dir(origin, dir, inv_dir);
-            if let Some(h) = self.accel.intersect(&wray, 0.0, best_t) {
-                best_t = h.t;
-                mesh_p = h.p.into();
-                surface = Some(Surface::Object {
-                    triangle: h.triangle,
-                    b: h.b,
-                });
-            }
-        }
-        if let Some((t, part)) = self.disk.intersect(origin, dir, 0.0, best_t) {
-            best_t = t;
-            surface = Some(Surface::Mirror(part));
+    fn analytic(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        origin_a: Vec3A,
+        inv_a: Vec3A,
+        mut best_t: f32,
+        mut surface: Option<Surface>,
+    ) -> (f32, Option<Surface>) {
+        // The mirror disk and the lights in one SIMD pass; each is applied where its scalar
+        // test stood (the disk first, the lights last), so ties resolve as they did.
+        let planes = self.plane_packs.closest(origin, dir, 0.0, best_t);
+        if let Some(c) = planes.disk {
+            best_t = c.t;
+            surface = Some(Surface::Mirror(self.disk.part(c.r2, c.denom)));
         }
         if let Some((b, _)) = &self.table {
             if let Some((t, f)) = b.intersect(origin_a, inv_a, 0.0, best_t) {
@@ -241,15 +238,41 @@ impl World {
                 surface = Some(Surface::Room(f));
             }
         }
-        // In light order, each nearer than the hits so far: as one `Rect::intersect` after
-        // another with a shrinking tmax.
-        self.light_packs
-            .for_each_hit(origin, dir, 0.0, best_t, |i, t| {
-                if t < best_t {
-                    best_t = t;
-                    surface = Some(Surface::Light(i as u16));
-                }
-            });
+        // The nearest light (the first of equal ones), if nearer than the hits so far: as
+        // one `Rect::intersect` after another with a shrinking tmax.
+        if let Some((i, t)) = planes.rect {
+            if t < best_t {
+                best_t = t;
+                surface = Some(Surface::Light(i as u16));
+            }
+        }
+        (best_t, surface)
+    }
+
+    /// The closest hit along `origin + t·dir`, t in (0, tmax); `dir` must be unit length.
+    #[inline(always)]
+    pub fn intersect(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
+        let inv_dir = recip(dir);
+        // The box tests run in SIMD lanes: convert once per ray.
+        let (origin_a, inv_a) = (Vec3A::from(origin), Vec3A::from(inv_dir));
+        let mut best_t = tmax;
+        let mut surface = None;
+        let mut mesh_p = Vec3::ZERO;
+        if self.mesh_box.overlaps(origin_a, inv_a, 0.0, best_t) {
+            let wray = WatertightRay::with_inv_dir(origin, dir, inv_dir);
+            if let Some(h) =
+                self.accel
+                    .intersect_prefetching(&wray, 0.0, best_t, &self.hit_triangles)
+            {
+                best_t = h.t;
+                mesh_p = h.p.into();
+                surface = Some(Surface::Object {
+                    triangle: h.triangle,
+                    b: h.b,
+                });
+            }
+        }
+        (best_t, surface) = self.analytic(origin, dir, origin_a, inv_a, best_t, surface);
         let surface = surface?;
         let t = best_t;
         let q = origin + t * dir;
@@ -286,7 +309,8 @@ impl World {
         let inv_dir = recip(dir);
         // The box tests run in SIMD lanes: convert once per ray.
         let (origin_a, inv_a) = (Vec3A::from(origin), Vec3A::from(inv_dir));
-        if self.disk.intersect(origin, dir, 0.0, tmax).is_some() {
+        // The mirror disk and the lights, in one SIMD pass.
+        if self.plane_packs.any_hit(origin, dir, 0.0, tmax) {
             return true;
         }
         if let Some((b, _)) = &self.table {
@@ -302,9 +326,6 @@ impl World {
             if !inside && b.intersect(origin_a, inv_a, 0.0, tmax).is_some() {
                 return true;
             }
-        }
-        if self.light_packs.any_hit(origin, dir, 0.0, tmax) {
-            return true;
         }
         self.mesh_box.overlaps(origin_a, inv_a, 0.0, tmax)
             && self.accel.occluded(
