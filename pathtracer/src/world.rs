@@ -98,6 +98,9 @@ pub struct World {
     frame_colour: Vec3,
     pub lights: LightSet,
     ray_offset: f32,
+    /// The mesh's, the table's and the mirror's bounds lie strictly inside the room, by a
+    /// margin far above rounding ([`World::intersect`] skips the room's exit after their hits).
+    interior_in_room: bool,
 }
 
 fn v3(c: [f32; 3]) -> Vec3 {
@@ -180,6 +183,16 @@ impl World {
             radius: m.radius,
             outer_radius: m.radius + frame_width,
         };
+        let interior_in_room = room.as_ref().is_some_and(|(r, _)| {
+            let margin = 1e-4 * (r.max - r.min).max_element();
+            let inside = |min: Vec3, max: Vec3| {
+                min.cmpgt(r.min + margin).all() && max.cmplt(r.max - margin).all()
+            };
+            let disk_reach = Vec3::splat(disk.outer_radius);
+            inside(mesh_box.min, mesh_box.max)
+                && table.as_ref().is_none_or(|(t, _)| inside(t.min, t.max))
+                && inside(disk.center - disk_reach, disk.center + disk_reach)
+        });
         World {
             accel,
             hit_triangles: hit_triangles.into(),
@@ -197,6 +210,7 @@ impl World {
             frame_colour: v3(frame_colour),
             lights: LightSet::new(lights, scene.environment.as_ref().map(|e| v3(e.radiance))),
             ray_offset: options.ray_offset,
+            interior_in_room,
         }
     }
 
@@ -227,9 +241,15 @@ impl World {
             }
         }
         if let Some((b, _)) = &self.room {
-            // Nearly every ray starts inside the room: then only its exit is computed.
+            // Nearly every ray starts inside the room: then only its exit is computed, and
+            // not even that once the mesh, mirror or table is hit, when they all lie inside
+            // the room (the exit of a convex room lies beyond every point inside it).
             let crossing = if b.contains_strictly(origin_a) {
-                b.exit(origin_a, inv_a, 0.0, best_t)
+                if surface.is_some() && self.interior_in_room {
+                    None
+                } else {
+                    b.exit(origin_a, inv_a, 0.0, best_t)
+                }
             } else {
                 b.intersect(origin_a, inv_a, 0.0, best_t)
             };
@@ -415,5 +435,83 @@ impl World {
         let d = target - o;
         let dist = d.length();
         (o, d / dist, dist * (1.0 - SHADOW_EPSILON))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampler::PixelSampler;
+    use crate::settings::RenderSettings;
+
+    /// A closed box of 12 triangles (outward winding does not matter to the tests here).
+    fn box_mesh(center: Vec3, half: Vec3) -> TriangleMesh {
+        let positions = (0..8)
+            .map(|i| {
+                let s = Vec3::new(
+                    if i & 1 == 0 { -1.0 } else { 1.0 },
+                    if i & 2 == 0 { -1.0 } else { 1.0 },
+                    if i & 4 == 0 { -1.0 } else { 1.0 },
+                );
+                center + s * half
+            })
+            .collect();
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let triangles = quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        TriangleMesh {
+            positions,
+            colours: None,
+            triangles,
+        }
+    }
+
+    /// Skipping the room's exit after a hit on the mesh, mirror or table (the default scene's
+    /// shapes all lie inside its room) gives the same hits as computing it, for rays from all
+    /// over the room and rays aimed at those shapes.
+    #[test]
+    fn skipping_the_room_exit_changes_no_hit() {
+        let text = include_str!("../../scenes/desk_mirror.toml");
+        let scene = Scene::parse(text, std::path::Path::new("desk_mirror.toml")).unwrap();
+        let mesh = box_mesh(scene.object.center, Vec3::splat(0.3 * scene.object.extent));
+        let settings = RenderSettings::from_scene(&scene);
+        let mut world = World::new(&scene, &mesh, &settings.world_options());
+        assert!(world.interior_in_room);
+        let room = world.room.expect("the default scene has a room").0;
+        let targets = [
+            scene.object.center,
+            scene.mirror.center,
+            Vec3::new(0.3, 0.75, 0.2),
+        ];
+        let mut rng = PixelSampler::new(11, 0, 0);
+        let mut u3 = || Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d());
+        let mut interior = 0;
+        for k in 0..20_000 {
+            let o = room.min + u3() * (room.max - room.min);
+            let d = if k % 2 == 0 {
+                (targets[k % 3] + 0.2 * (u3() - 0.5) - o).normalize()
+            } else {
+                (u3() - 0.5).normalize()
+            };
+            world.interior_in_room = true;
+            let skipped = world.intersect(o, d, f32::INFINITY);
+            world.interior_in_room = false;
+            let full = world.intersect(o, d, f32::INFINITY);
+            assert_eq!(skipped, full, "ray {k} from {o} along {d}");
+            interior += matches!(
+                full.map(|h| h.surface),
+                Some(Surface::Object { .. } | Surface::Mirror(_) | Surface::Table(_))
+            ) as usize;
+        }
+        assert!(interior > 4000, "too few interior hits to test: {interior}");
     }
 }
