@@ -391,7 +391,7 @@ impl MeshAccel {
                 prims.1 &= !(1u32 << local);
                 let id = prims.0 + local;
                 let [a, b, c] = self.corners[id as usize];
-                if let Some(h) = ray.intersect(a, b, c, tmin, tmax) {
+                if let Some(h) = ray.intersect(a, b, c, tmin, tmax, self.avx) {
                     best = Some((id, h));
                     if ANY_HIT {
                         return best;
@@ -585,7 +585,7 @@ mod tests {
                 };
                 let mut brute: Option<(f32, u32)> = None;
                 for (i, c) in corners.iter().enumerate() {
-                    if let Some(h) = ray.intersect(c[0], c[1], c[2], 0.0, tmax) {
+                    if let Some(h) = ray.intersect(c[0], c[1], c[2], 0.0, tmax, false) {
                         if brute.is_none_or(|(t, _)| h.t < t) {
                             brute = Some((h.t, i as u32));
                         }

@@ -17,6 +17,30 @@ pub struct WatertightRay {
     sx: f32,
     sy: f32,
     sz: f32,
+    /// `[kx, ky, kz, 3]`: the lane order of the permuted vertex (`permute_avx`).
+    #[cfg(target_arch = "x86_64")]
+    perm: std::arch::x86_64::__m128i,
+}
+
+/// `[v[kx], v[ky], v[kz], _]` by indexing a plain array.
+#[inline(always)]
+fn permute_plain(v: Vec3A, kx: usize, ky: usize, kz: usize) -> [f32; 4] {
+    let p = v.to_array();
+    [p[kx], p[ky], p[kz], 0.0]
+}
+
+/// `[v[kx], v[ky], v[kz], v.w]` in one `vpermilps`: the same values as [`permute_plain`].
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn permute_avx(v: Vec3A, perm: std::arch::x86_64::__m128i) -> [f32; 4] {
+    use std::arch::x86_64::*;
+    let m: __m128 = v.into();
+    let r = _mm_permutevar_ps(m, perm);
+    std::mem::transmute::<__m128, [f32; 4]>(r)
 }
 
 /// `1 / v` per component in one packed division (the same IEEE results as three scalar ones).
@@ -69,13 +93,42 @@ impl WatertightRay {
             sy: shear.y,
             // The same division `1.0 / dir[kz]`, already done.
             sz: inv_dir[kz],
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: SSE2 is baseline on x86-64.
+            perm: unsafe { std::arch::x86_64::_mm_setr_epi32(kx as i32, ky as i32, kz as i32, 3) },
         }
+    }
+
+    /// The corners relative to the origin, permuted to `[kx, ky, kz, _]`.
+    #[inline(always)]
+    fn permuted(&self, a: Vec3A, b: Vec3A, c: Vec3A, avx: bool) -> ([f32; 4], [f32; 4], [f32; 4]) {
+        let o = self.origin;
+        #[cfg(target_arch = "x86_64")]
+        if avx {
+            // SAFETY: callers set `avx` only where the CPU has AVX.
+            return unsafe {
+                (
+                    permute_avx(a - o, self.perm),
+                    permute_avx(b - o, self.perm),
+                    permute_avx(c - o, self.perm),
+                )
+            };
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = avx;
+        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
+        (
+            permute_plain(a - o, kx, ky, kz),
+            permute_plain(b - o, kx, ky, kz),
+            permute_plain(c - o, kx, ky, kz),
+        )
     }
 
     /// Intersects the triangle (a, b, c) in (tmin, tmax). Both sides are hit. Edges and
     /// vertices shared by two triangles are hit by exactly one or both of them, never by
     /// neither (the edge functions are exact in sign, with a double-precision fallback).
     /// Always inlined, so that it is compiled with the x86-64-v3 tile functions' features.
+    /// `avx`: the CPU has AVX (the corners are permuted in one instruction each).
     #[inline(always)]
     pub fn intersect(
         &self,
@@ -84,18 +137,18 @@ impl WatertightRay {
         c: Vec3A,
         tmin: f32,
         tmax: f32,
+        avx: bool,
     ) -> Option<TriangleHit> {
-        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
-        // Plain arrays: indexing them by the ray's axes is cheaper than indexing SIMD vectors.
-        let pa = (a - self.origin).to_array();
-        let pb = (b - self.origin).to_array();
-        let pc = (c - self.origin).to_array();
-        let ax = pa[kx] - self.sx * pa[kz];
-        let ay = pa[ky] - self.sy * pa[kz];
-        let bx = pb[kx] - self.sx * pb[kz];
-        let by = pb[ky] - self.sy * pb[kz];
-        let cx = pc[kx] - self.sx * pc[kz];
-        let cy = pc[ky] - self.sy * pc[kz];
+        // Each corner relative to the origin with its components in the ray's axis order
+        // `[kx, ky, kz]`: one lane permute each with AVX, else plain-array indexing (the
+        // AVX path was 1–3% faster on a whole direct view, measured in-process).
+        let (pa, pb, pc) = self.permuted(a, b, c, avx);
+        let ax = pa[0] - self.sx * pa[2];
+        let ay = pa[1] - self.sy * pa[2];
+        let bx = pb[0] - self.sx * pb[2];
+        let by = pb[1] - self.sy * pb[2];
+        let cx = pc[0] - self.sx * pc[2];
+        let cy = pc[1] - self.sy * pc[2];
         let mut u = cx * by - cy * bx;
         let mut v = ax * cy - ay * cx;
         let mut w = bx * ay - by * ax;
@@ -115,9 +168,9 @@ impl WatertightRay {
         if det == 0.0 {
             return None;
         }
-        let az = self.sz * pa[kz];
-        let bz = self.sz * pb[kz];
-        let cz = self.sz * pc[kz];
+        let az = self.sz * pa[2];
+        let bz = self.sz * pb[2];
+        let cz = self.sz * pc[2];
         let t_scaled = u * az + v * bz + w * cz;
         let inv = 1.0 / det;
         let t = t_scaled * inv;
@@ -438,8 +491,8 @@ mod tests {
             let s = i as f32 / 100.0;
             let origin = Vec3::new(s, s, 1.0);
             let ray = WatertightRay::new(origin, Vec3::new(0.0, 0.0, -1.0));
-            let h1 = ray.intersect(t1[0], t1[1], t1[2], 0.0, f32::INFINITY);
-            let h2 = ray.intersect(t2[0], t2[1], t2[2], 0.0, f32::INFINITY);
+            let h1 = ray.intersect(t1[0], t1[1], t1[2], 0.0, f32::INFINITY, false);
+            let h2 = ray.intersect(t2[0], t2[1], t2[2], 0.0, f32::INFINITY, false);
             assert!(h1.is_some() || h2.is_some(), "gap at s = {s}");
             let h = h1.or(h2).unwrap();
             assert!((h.t - 1.0).abs() < 1e-6);
@@ -448,13 +501,39 @@ mod tests {
         let dir = Vec3::new(0.3, 0.2, -1.0).normalize();
         let ray = WatertightRay::new(Vec3::new(0.1, 0.2, 2.0), dir);
         let h = ray
-            .intersect(t1[0], t1[1], t1[2], 0.0, f32::INFINITY)
+            .intersect(t1[0], t1[1], t1[2], 0.0, f32::INFINITY, false)
             .unwrap();
         let r = intersect_triangle_f64(Vec3::new(0.1, 0.2, 2.0), dir, [p[0], p[1], p[2]]).unwrap();
         assert!((h.t as f64 - r).abs() < 1e-5);
         let hit = Vec3::new(0.1, 0.2, 2.0) + h.t * dir;
         let interp = h.b[0] * p[0] + h.b[1] * p[1] + h.b[2] * p[2];
         assert!((hit - interp).length() < 1e-5);
+    }
+
+    /// The AVX lane permute gives the same hits, bit for bit, as plain-array indexing, for
+    /// rays along every dominant axis and sign (where the CPU has AVX).
+    #[test]
+    fn avx_and_plain_triangle_tests_agree() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            let mut rng = crate::sampler::PixelSampler::new(3, 0, 0);
+            let mut u3 = || Vec3::new(rng.next_1d(), rng.next_1d(), rng.next_1d()) - 0.5;
+            let mut hits = 0;
+            for _ in 0..20_000 {
+                let tri = [u3(), u3(), u3()].map(Vec3A::from);
+                let o = 3.0 * u3();
+                let target = Vec3::from((tri[0] + tri[1] + tri[2]) / 3.0) + 0.3 * u3();
+                let ray = WatertightRay::new(o, (target - o).normalize());
+                let plain = ray.intersect(tri[0], tri[1], tri[2], 0.0, f32::INFINITY, false);
+                let avx = ray.intersect(tri[0], tri[1], tri[2], 0.0, f32::INFINITY, true);
+                assert_eq!(
+                    plain.map(|h| (h.t.to_bits(), h.b.map(f32::to_bits))),
+                    avx.map(|h| (h.t.to_bits(), h.b.map(f32::to_bits)))
+                );
+                hits += plain.is_some() as usize;
+            }
+            assert!(hits > 5000, "too few hits to test anything: {hits}");
+        }
     }
 
     #[test]
