@@ -444,29 +444,14 @@ mod tests {
     use crate::sampler::PixelSampler;
     use crate::settings::RenderSettings;
 
-    /// A closed box of 12 triangles (outward winding does not matter to the tests here).
-    fn box_mesh(center: Vec3, half: Vec3) -> TriangleMesh {
-        let positions = (0..8)
-            .map(|i| {
-                let s = Vec3::new(
-                    if i & 1 == 0 { -1.0 } else { 1.0 },
-                    if i & 2 == 0 { -1.0 } else { 1.0 },
-                    if i & 4 == 0 { -1.0 } else { 1.0 },
-                );
-                center + s * half
-            })
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let triangles = quads
-            .iter()
-            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+    /// A closed octahedron of 8 triangles with its corners `half` from `center` along the
+    /// axes (winding does not matter to the tests here).
+    fn octahedron(center: Vec3, half: f32) -> TriangleMesh {
+        let positions = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z]
+            .map(|a| center + half * a)
+            .to_vec();
+        let triangles = (0..8u32)
+            .map(|octant| [octant & 1, 2 + ((octant >> 1) & 1), 4 + (octant >> 2)])
             .collect();
         TriangleMesh {
             positions,
@@ -482,7 +467,7 @@ mod tests {
     fn skipping_the_room_exit_changes_no_hit() {
         let text = include_str!("../../scenes/desk_mirror.toml");
         let scene = Scene::parse(text, std::path::Path::new("desk_mirror.toml")).unwrap();
-        let mesh = box_mesh(scene.object.center, Vec3::splat(0.3 * scene.object.extent));
+        let mesh = octahedron(scene.object.center, 0.4 * scene.object.extent);
         let settings = RenderSettings::from_scene(&scene);
         let mut world = World::new(&scene, &mesh, &settings.world_options());
         assert!(world.interior_in_room);
