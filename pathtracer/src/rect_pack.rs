@@ -1,10 +1,10 @@
 //! The light rectangles and the mirror disk tested four at a time: their planes, edge
 //! vectors and the disk's radius in structure of arrays, so that one ray meets four of them
 //! in one pass of 4-lane SIMD instead of separate scalar [`Rect::intersect`] and
-//! `MirrorDisk::intersect` (kept for the tests) calls. Both are tested on every ray and shadow ray: run a second
-//! time in a direct view (an in-process A/B), the scalar disk test and the rectangles' pass
-//! each cost about 5% of the render, and the disk's moving into a spare lane made the direct
-//! view 2–7% faster.
+//! `MirrorDisk::intersect` (kept for the tests) calls. Both are tested on every ray and
+//! shadow ray: run a second time in a direct view (an in-process A/B), the scalar disk test
+//! and the rectangles' pass each cost about 5% of the render, and the disk's moving into a
+//! spare lane made the direct view 2–7% faster.
 //!
 //! Every lane does exactly the operations of the scalar tests in the same order (glam's
 //! scalar `dot` is `(x·x' + y·y') + z·z'`, `length_squared` likewise), so the distances and
