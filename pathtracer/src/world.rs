@@ -214,19 +214,29 @@ impl World {
         }
     }
 
-    /// The analytic shapes' part of [`World::intersect`]: the closest of the mirror, table,
-    /// room and lights nearer than `best_t`, replacing `surface` (the mesh's hit, if any)
-    /// where one is.
+    /// The closest hit along `origin + t·dir`, t in (0, tmax); `dir` must be unit length.
     #[inline(always)]
-    fn analytic(
-        &self,
-        origin: Vec3,
-        dir: Vec3,
-        origin_a: Vec3A,
-        inv_a: Vec3A,
-        mut best_t: f32,
-        mut surface: Option<Surface>,
-    ) -> (f32, Option<Surface>) {
+    pub fn intersect(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
+        let inv_dir = recip(dir);
+        // The box tests run in SIMD lanes: convert once per ray.
+        let (origin_a, inv_a) = (Vec3A::from(origin), Vec3A::from(inv_dir));
+        let mut best_t = tmax;
+        let mut surface = None;
+        let mut mesh_p = Vec3::ZERO;
+        if self.mesh_box.overlaps(origin_a, inv_a, 0.0, best_t) {
+            let wray = WatertightRay::with_inv_dir(origin, dir, inv_dir);
+            if let Some(h) =
+                self.accel
+                    .intersect_prefetching(&wray, 0.0, best_t, &self.hit_triangles)
+            {
+                best_t = h.t;
+                mesh_p = h.p.into();
+                surface = Some(Surface::Object {
+                    triangle: h.triangle,
+                    b: h.b,
+                });
+            }
+        }
         // The mirror disk and the lights in one SIMD pass; each is applied where its scalar
         // test stood (the disk first, the lights last), so ties resolve as they did.
         let planes = self.plane_packs.closest(origin, dir, 0.0, best_t);
@@ -266,33 +276,6 @@ impl World {
                 surface = Some(Surface::Light(i as u16));
             }
         }
-        (best_t, surface)
-    }
-
-    /// The closest hit along `origin + t·dir`, t in (0, tmax); `dir` must be unit length.
-    #[inline(always)]
-    pub fn intersect(&self, origin: Vec3, dir: Vec3, tmax: f32) -> Option<Hit> {
-        let inv_dir = recip(dir);
-        // The box tests run in SIMD lanes: convert once per ray.
-        let (origin_a, inv_a) = (Vec3A::from(origin), Vec3A::from(inv_dir));
-        let mut best_t = tmax;
-        let mut surface = None;
-        let mut mesh_p = Vec3::ZERO;
-        if self.mesh_box.overlaps(origin_a, inv_a, 0.0, best_t) {
-            let wray = WatertightRay::with_inv_dir(origin, dir, inv_dir);
-            if let Some(h) =
-                self.accel
-                    .intersect_prefetching(&wray, 0.0, best_t, &self.hit_triangles)
-            {
-                best_t = h.t;
-                mesh_p = h.p.into();
-                surface = Some(Surface::Object {
-                    triangle: h.triangle,
-                    b: h.b,
-                });
-            }
-        }
-        (best_t, surface) = self.analytic(origin, dir, origin_a, inv_a, best_t, surface);
         let surface = surface?;
         let t = best_t;
         let q = origin + t * dir;
