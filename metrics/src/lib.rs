@@ -43,7 +43,8 @@ pub use error::MetricsError;
 pub use nl::{noise_level, noise_level_from_distances, DEFAULT_TOLERANCE_PX};
 pub use pairing::{LeftOut, PairSet};
 pub use printability::{
-    printability, printability_with, thinnest_wall_m, wall_thickness_samples, PrintabilityConfig,
+    printability, printability_of, printability_with, thinnest_wall_m, wall_thickness_samples,
+    PrintabilityConfig,
 };
 pub use results::{
     append_result, finished, join_loaded, join_results, last_per_job, load_results, merge_results,

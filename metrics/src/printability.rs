@@ -70,14 +70,23 @@ pub fn printability_with(
 ) -> Result<Printability, MetricsError> {
     mesh.validate()
         .map_err(|defect| MetricsError::InvalidMesh(defect.to_string()))?;
-    let topo = Topology::new(mesh);
+    Ok(printability_of(mesh, &Topology::new(mesh), config))
+}
+
+/// [`printability_with`] of a mesh already validated (`TriangleMesh::validate`), with its
+/// topology already built (SL needs one too: `mia eval` and `mia verify` build it once).
+pub fn printability_of(
+    mesh: &TriangleMesh,
+    topo: &Topology,
+    config: &PrintabilityConfig,
+) -> Printability {
     let boundary = topo.boundary_edges();
     let non_manifold = topo.non_manifold_edges();
     let (lo, hi) = mesh.bounds().expect("validated mesh has vertices");
     let area: f64 = (0..mesh.triangles.len())
         .map(|i| 0.5 * mesh.face_normal(i).as_dvec3().length())
         .sum();
-    Ok(Printability {
+    Printability {
         components: topo.components(),
         watertight: boundary == 0 && non_manifold == 0,
         non_manifold_edges: non_manifold,
@@ -89,7 +98,7 @@ pub fn printability_with(
         thinnest_wall_mm: thinnest_wall_m(mesh, config) * MM_PER_M,
         vertices: mesh.vertex_count(),
         triangles: mesh.triangle_count(),
-    })
+    }
 }
 
 /// The wall-thickness samples (metres) of the method in the module docs, in sample order.
@@ -113,9 +122,13 @@ pub fn wall_thickness_samples(mesh: &TriangleMesh, config: &PrintabilityConfig) 
     if total <= 0.0 || config.wall_samples == 0 {
         return Vec::new();
     }
+    // The fastest build: a sample is the nearest hit along its ray, whatever tree found it
+    // (the same values from every build, checked on two 128³ and 64³ designs), and a better
+    // tree would cost more to build than its 4096 rays would save (0.32 → 0.25 s on a
+    // 421k-triangle design).
     let bvh = build_cwbvh_from_tris(
         &tris,
-        BvhBuildParams::medium_build(),
+        BvhBuildParams::very_fast_build(),
         &mut Duration::default(),
     );
     let diagonal = mesh
