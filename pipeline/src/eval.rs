@@ -221,21 +221,33 @@ pub struct MeshMetrics {
     pub printability: Printability,
 }
 
-/// Reads a mesh and measures SL and printability side by side: the printability checks are
-/// serial, so they run beside the parallel SL instead of after it.
+/// Reads a mesh and measures SL and printability side by side ([`metrics_of_mesh`]).
 pub fn mesh_metrics(mesh_path: &Path, sl: &SlConfig) -> Result<MeshMetrics> {
     let mesh = scenes::read_mesh(mesh_path)?;
-    // SL needs indices in range; an invalid mesh gets printability's error instead.
+    metrics_of_mesh(&mesh, mesh_path, sl)
+}
+
+/// [`mesh_metrics`] of a mesh already read from `mesh_path`: one topology for both, then SL
+/// and printability side by side (the printability checks are serial, so they run beside the
+/// parallel SL instead of after it).
+pub fn metrics_of_mesh(
+    mesh: &scenes::TriangleMesh,
+    mesh_path: &Path,
+    sl: &SlConfig,
+) -> Result<MeshMetrics> {
+    // Both need indices in range.
+    mesh.validate().map_err(|defect| {
+        anyhow::anyhow!(
+            "{}: {}",
+            mesh_path.display(),
+            metrics::MetricsError::InvalidMesh(defect.to_string())
+        )
+    })?;
+    let topo = metrics::Topology::new(mesh);
     let (smooth, printability) = rayon::join(
-        || {
-            mesh.validate()
-                .is_ok()
-                .then(|| metrics::smooth_level(&mesh, sl))
-        },
-        || metrics::printability(&mesh),
+        || metrics::smooth_level_of(mesh, &topo, sl),
+        || metrics::printability_of(mesh, &topo, &Default::default()),
     );
-    let printability = printability.map_err(|e| anyhow::anyhow!("{}: {e}", mesh_path.display()))?;
-    let smooth = smooth.ok_or_else(|| anyhow::anyhow!("{}: invalid mesh", mesh_path.display()))?;
     Ok(MeshMetrics {
         mesh: mesh_path.to_path_buf(),
         coloured: mesh.colours.is_some(),

@@ -200,10 +200,12 @@ pub fn verify(
     // SL and the printability checks need the mesh alone: measured on a thread of their own
     // from the start, they fill the core the serial BVH build and print checks leave idle
     // instead of running after the renders. (After --fit the renders show the fitted mesh,
-    // which exists only later.)
+    // which exists only later.) The mesh they measure is the one just read: without --fit
+    // the renders show it as the file has it.
+    let mesh = std::sync::Arc::new(mesh);
     let early_metrics = (!opts.fit).then(|| {
-        let path = mesh_path.to_path_buf();
-        std::thread::spawn(move || crate::eval::mesh_metrics(&path, &sl))
+        let (mesh, path) = (std::sync::Arc::clone(&mesh), mesh_path.to_path_buf());
+        std::thread::spawn(move || crate::eval::metrics_of_mesh(&mesh, &path, &sl))
     });
     // One world for the sampled angles and the nominal view. Its BVH build is serial, so
     // the print checks (serial too, and the mesh's alone) run beside it on the other core.
