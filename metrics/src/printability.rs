@@ -123,9 +123,9 @@ pub fn wall_thickness_samples(mesh: &TriangleMesh, config: &PrintabilityConfig) 
         return Vec::new();
     }
     // The fastest build: a sample is the nearest hit along its ray, whatever tree found it
-    // (the same values from every build, checked on two 128³ and 64³ designs), and a better
-    // tree would cost more to build than its 4096 rays would save (0.32 → 0.25 s on a
-    // 421k-triangle design).
+    // (the same values from every build: checked bit for bit on a 128³ and a 64³ design),
+    // and a better tree would cost more to build than its 4096 rays would save (0.32 →
+    // 0.25 s on a 421k-triangle design).
     let bvh = build_cwbvh_from_tris(
         &tris,
         BvhBuildParams::very_fast_build(),
